@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.25)
+project(dmu_agents VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(DMU_WERROR "Treat warnings as errors (CI)" OFF)
+option(DMU_BUILD_TESTS "Build the test suite" ON)
+option(DMU_BUILD_BENCH "Build the benchmarks" ON)
+
+# Warnings for the project's own targets only; generated fastddsgen code gets none.
+add_library(dmu_warnings INTERFACE)
+target_compile_options(dmu_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${DMU_WERROR}>:-Werror>)
+add_library(dmu::warnings ALIAS dmu_warnings)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(DmuIdl)
+
+find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_subdirectory(idl)
+add_subdirectory(core)
+add_subdirectory(dds)
+add_subdirectory(blackboard_server)
+add_subdirectory(agents)
+
+if(DMU_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(DMU_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,65 @@
+// dmu-agent KIND: one elementary agent process. Subscribes to the scene, computes its
+// contribution whenever the blackboard lists it as due, publishes it, and stops on SIGINT /
+// SIGTERM or when the session ends.
+
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <iostream>
+
+#include "dmu/core/agent_runtime.hpp"
+#include "dmu/core/agents.hpp"
+#include "dmu/dds/dds_bus.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string kinds;
+  for (const auto& k : dmu::agent_kinds()) kinds += (kinds.empty() ? "" : ", ") + k;
+  CLI::App app{"dmu-agent: one elementary agent of dmu-agents. Its parameters come from the\n"
+               "scenario the blackboard publishes; the process only needs its kind and id.\n"
+               "Kinds: " + kinds};
+  std::string kind;
+  std::string id;
+  int domain = -1;
+  std::string transport = "default";
+  bool linger = false;
+  bool quiet = false;
+  app.add_option("kind", kind, "agent kind")->required()->check(CLI::IsMember(dmu::agent_kinds()));
+  app.add_option("--id", id, "agent id, as in the scenario (default: the kind)");
+  app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--transport", transport, "DDS transport: default, shm, udp")
+      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  app.add_flag("--linger", linger, "stay for the next session instead of exiting when one ends");
+  app.add_flag("-q,--quiet", quiet, "print errors only");
+  CLI11_PARSE(app, argc, argv);
+  if (id.empty()) id = kind;
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    dmu::dds::DdsOptions options;
+    options.domain = domain >= 0 ? domain : dmu::dds::default_domain();
+    options.transport = dmu::dds::parse_transport(transport);
+    dmu::dds::DdsAgentBus bus(options, id);
+    char host[256] = {};
+    gethostname(host, sizeof host - 1);
+    dmu::AgentOptions ao;
+    ao.id = id;
+    ao.kind = kind;
+    ao.host = host;
+    ao.pid = static_cast<std::uint32_t>(getpid());
+    ao.exit_when_session_stops = !linger;
+    ao.log = quiet ? nullptr : &std::cerr;
+    return dmu::run_agent(bus, ao, g_stop);
+  } catch (const std::exception& e) {
+    std::cerr << "dmu-agent " << id << ": " << e.what() << "\n";
+    return 1;
+  }
+}

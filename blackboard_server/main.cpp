@@ -1,0 +1,114 @@
+// dmu-blackboard: the master agent. Reads a scenario, owns the scene database, schedules the
+// agents by activity rate, arbitrates their contributions and publishes the state over DDS.
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <ctime>
+#include <iostream>
+#include <random>
+
+#include "dmu/core/scenario.hpp"
+#include "dmu/core/session.hpp"
+#include "dmu/dds/dds_bus.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+std::string new_session_id() {
+  std::random_device rd;
+  std::uniform_int_distribution<std::uint32_t> dist;
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%08x", dist(rd));
+  return buf;
+}
+
+std::string timestamp() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&t));
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "dmu-blackboard: the blackboard server of dmu-agents. Loads a scenario (YAML), publishes\n"
+      "the scene over DDS, runs the agents' contributions through arbitration tick by tick and\n"
+      "stops on target reached, max ticks or stall. Without a scenario file it runs the\n"
+      "built-in planar-mobile scenario.\n\n"
+      "Exit codes: 0 target reached, 1 error, 2 stall (local minimum), 3 max ticks without\n"
+      "reaching the goal, 4 no agent joined, 5 stopped by request."};
+  std::string scenario_file;
+  int domain = -1;
+  std::string transport = "default";
+  std::string results;
+  std::string session_id;
+  std::string mode;
+  bool print_agents = false;
+  bool check_only = false;
+  bool quiet = false;
+  app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
+  app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--transport", transport, "DDS transport: default (shared memory + UDP), shm, udp")
+      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  app.add_option("--results", results,
+                 "results folder (default: results/<scenario>-<date>-<session>)");
+  app.add_option("--session-id", session_id, "session id (default: random)");
+  app.add_option("--mode", mode, "override the scenario's mode")
+      ->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_flag("--print-agents", print_agents,
+               "print 'KIND ID' for each agent of the scenario and exit (for launch scripts)");
+  app.add_flag("--check", check_only, "validate the scenario and exit");
+  app.add_flag("-q,--quiet", quiet, "print only the summary");
+  CLI11_PARSE(app, argc, argv);
+
+  dmu::Scenario scenario;
+  try {
+    scenario = scenario_file.empty() ? dmu::parse_scenario(dmu::builtin_scenario_text(), "<built-in>")
+                                     : dmu::load_scenario(scenario_file);
+  } catch (const dmu::ScenarioError& e) {
+    std::cerr << "dmu-blackboard: " << e.what() << "\n";
+    return 1;
+  }
+  if (!mode.empty()) scenario.mode = mode == "lockstep" ? dmu::Mode::Lockstep : dmu::Mode::Realtime;
+  if (print_agents) {
+    for (const auto& a : scenario.agents) std::cout << a.kind << ' ' << a.id << '\n';
+    return 0;
+  }
+  if (session_id.empty()) session_id = new_session_id();
+  if (results.empty()) results = "results/" + scenario.name + "-" + timestamp() + "-" + session_id;
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    if (check_only) {
+      dmu::Blackboard check(scenario.model, scenario.start, scenario.agents, {});
+      std::cout << scenario.source << ": ok (" << scenario.agents.size() << " agents, "
+                << scenario.model.dof_count() << " DOF)\n";
+      return 0;
+    }
+    dmu::dds::DdsOptions options;
+    options.domain = domain >= 0 ? domain : dmu::dds::default_domain();
+    options.transport = dmu::dds::parse_transport(transport);
+    options.participant_name = "dmu-blackboard";
+    dmu::dds::DdsServerBus bus(options);
+    dmu::SessionOptions so;
+    so.session_id = session_id;
+    so.results_dir = results;
+    so.log = quiet ? nullptr : &std::cout;
+    dmu::Session session(scenario, bus, so);
+    const dmu::SessionResult result = session.run(g_stop);
+    dmu::print_summary(std::cout, scenario, result, session_id, results);
+    return dmu::exit_code(scenario, result);
+  } catch (const std::exception& e) {
+    std::cerr << "dmu-blackboard: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,34 @@
+#pragma once
+// The loop every agent process shares: announce itself, wait for the scene description,
+// compute from the latest state whenever the blackboard lists it as due, publish, and stop
+// cleanly when asked or when the session ends.
+
+#include <atomic>
+#include <cstdint>
+#include <ostream>
+#include <string>
+
+#include "dmu/core/bus.hpp"
+
+namespace dmu {
+
+struct AgentOptions {
+  std::string id;
+  std::string kind;
+  std::string host;
+  std::uint32_t pid = 0;
+  bool exit_when_session_stops = true;
+  std::ostream* log = nullptr;  // progress and errors; nullptr: silent
+};
+
+struct AgentRunStats {
+  std::uint64_t contributions = 0;
+  std::uint64_t sessions = 0;
+};
+
+// Returns the process exit code: 0 on a clean stop, 2 on a configuration error (the agent is
+// not in the scenario, is declared with another kind, or has bad parameters).
+int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool>& stop,
+              AgentRunStats* stats = nullptr);
+
+}  // namespace dmu

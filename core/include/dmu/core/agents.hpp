@@ -1,0 +1,69 @@
+#pragma once
+// Elementary agents (paper §III.B): each is a small algorithm over the immutable session
+// description plus its own workspace. The agent runtime calls compute() on every state at
+// which the agent is due.
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "dmu/core/messages.hpp"
+
+namespace dmu {
+
+class AgentAlgorithm {
+ public:
+  virtual ~AgentAlgorithm() = default;
+  // Fills out.deltas (a direction; the blackboard normalises it) and out.diagnostics.
+  // Leaving deltas empty means "nothing to do" — still an answer in lockstep.
+  virtual void compute(const StateData& state, Contribution& out) = 0;
+};
+
+// Bad agent parameters in a scenario, or an agent that does not fit its actor.
+class AgentConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The kinds this build knows, for --help and error messages.
+const std::vector<std::string>& agent_kinds();
+
+// Builds the algorithm for description.agents[agent]. Throws AgentConfigError.
+std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description,
+                                           std::size_t agent);
+
+// Attraction (paper §III.B): turns the actor's forward axis y_m (world direction
+// (-sin θ, cos θ)) toward the target's floor projection and moves x, y toward it. Acts only
+// on the DOFs it may drive among x, y and theta; each part stops once within its dead band
+// (default Δpos/2 and Δor/2), where a normalised step would only overshoot.
+struct AttractionParams {
+  std::size_t actor = 0;
+  std::optional<std::size_t> x, y, theta;  // DOF indices the agent drives
+  double target_x = 0.0, target_y = 0.0;
+  std::optional<double> position_deadband;  // metres; default Δpos / 2
+  std::optional<double> heading_deadband;   // radians; default Δor / 2
+};
+
+class AttractionAgent final : public AgentAlgorithm {
+ public:
+  explicit AttractionAgent(AttractionParams p) : p_(p) {}
+  void compute(const StateData& state, Contribution& out) override;
+
+ private:
+  AttractionParams p_;
+};
+
+// A constant push on some DOFs — a disturbance in demonstrations, and the "trivial agent"
+// of the benchmarks.
+class ConstantAgent final : public AgentAlgorithm {
+ public:
+  explicit ConstantAgent(std::vector<std::pair<std::string, double>> delta)
+      : delta_(std::move(delta)) {}
+  void compute(const StateData& state, Contribution& out) override;
+
+ private:
+  std::vector<std::pair<std::string, double>> delta_;
+};
+
+}  // namespace dmu

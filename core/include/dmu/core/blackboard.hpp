@@ -1,0 +1,138 @@
+#pragma once
+// The blackboard's arbitration (paper §II.D): agent registry, activity rates, validation,
+// normalisation of each contribution to Δpos / Δor, the sum in agent-id order, clamping.
+// No I/O and no clock: the session loop decides when a tick ends.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "dmu/core/model.hpp"
+
+namespace dmu {
+
+struct Contribution {
+  std::string agent_id;
+  std::string session_id;
+  std::uint64_t tick = 0;  // the state tick it was computed from
+  std::string actor;
+  std::vector<std::pair<std::string, double>> deltas;  // direction only; empty = nothing to do
+  std::vector<std::pair<std::string, double>> diagnostics;
+};
+
+enum class Refusal : std::uint8_t {
+  NonFinite,      // a delta or diagnostic is NaN or infinite
+  UnknownAgent,   // the agent id is not registered
+  WrongSession,   // computed for another session
+  WrongActor,     // names an actor that is not the agent's
+  UnknownDof,     // names a DOF the actor does not have
+  DuplicateDof,   // names the same DOF twice
+  ForbiddenDof,   // names a DOF this agent may not drive
+  StaleTick,      // computed from a tick older than the current one
+  FutureTick,     // claims a tick the blackboard has not published
+  Oversize,       // more deltas, diagnostics or characters than the limits allow
+  Paused,         // the agent is paused
+  NotDue,         // the agent is not due at this tick (its rate)
+  Duplicate,      // a second contribution for the same tick
+  AgentLost,      // the agent is not (or no longer) alive
+};
+inline constexpr std::size_t kRefusalCount = 14;
+
+std::string_view to_string(Refusal r);
+
+struct Limits {
+  std::size_t max_deltas = 64;
+  std::size_t max_diagnostics = 64;
+  std::size_t max_name_length = 128;
+};
+
+struct BlackboardParams {
+  std::string session_id;
+  double delta_pos = 0.01;
+  double delta_or = 0.01;
+  Limits limits;
+};
+
+struct SubmitResult {
+  std::optional<Refusal> refusal;  // empty: accepted
+  std::string detail;              // what was wrong, for the log
+  bool accepted() const { return !refusal; }
+};
+
+struct StepReport {
+  std::uint64_t tick = 0;                 // the tick whose contributions were applied
+  std::vector<std::size_t> contributors;  // agent indices, in id order
+  bool clamped = false;                   // some DOF hit a limit
+};
+
+class Blackboard {
+ public:
+  // Throws std::invalid_argument for an inconsistent set-up (unknown actor or DOF of an
+  // agent, duplicate ids, rate 0, start outside the limits, non-finite Δ).
+  Blackboard(SceneModel model, Configuration start, std::vector<AgentSpec> agents,
+             BlackboardParams params);
+
+  const SceneModel& model() const { return model_; }
+  const Configuration& configuration() const { return q_; }
+  std::uint64_t tick() const { return tick_; }
+  double delta_pos() const { return params_.delta_pos; }
+  double delta_or() const { return params_.delta_or; }
+  const std::string& session_id() const { return params_.session_id; }
+
+  // Agents sorted by id: this order is the summation order.
+  const std::vector<AgentSpec>& agents() const { return agents_; }
+  std::optional<std::size_t> agent_index(std::string_view id) const;
+  bool alive(std::size_t agent) const { return alive_[agent]; }
+
+  // Working (not paused), alive and tick % rate == 0.
+  bool due(std::size_t agent, std::uint64_t tick) const;
+  std::vector<std::size_t> due_agents() const;
+  bool answered(std::size_t agent) const { return pending_[agent].has_value(); }
+
+  SubmitResult submit(const Contribution& c);
+  // Applies the accepted contributions of the current tick and advances to the next.
+  StepReport step();
+
+  // Control. All throw std::invalid_argument on a bad value; unknown ids give false.
+  bool set_paused(std::string_view agent, bool paused);
+  bool set_rate(std::string_view agent, std::uint32_t rate);
+  void set_deltas(double delta_pos, double delta_or);
+  void set_alive(std::size_t agent, bool alive);
+  // Replaces the configuration (operator "move the mobile", resume); clamps to limits.
+  void set_configuration(Configuration q);
+
+  const std::array<std::uint64_t, kRefusalCount>& refusal_counts() const { return refusals_; }
+  std::uint64_t refusal_count(Refusal r) const { return refusals_[static_cast<std::size_t>(r)]; }
+  std::uint64_t accepted_count() const { return accepted_; }
+
+ private:
+  struct Pending {
+    std::vector<double> delta;  // normalised, one entry per DOF of the agent's actor
+  };
+  SubmitResult refuse(Refusal r, std::string detail);
+  void clamp(std::size_t actor, std::vector<double>& q, bool* clamped) const;
+
+  SceneModel model_;
+  Configuration q_;
+  std::vector<AgentSpec> agents_;
+  std::vector<std::size_t> agent_actor_;          // actor index per agent
+  std::vector<std::vector<bool>> agent_may_drive_;  // per agent, per DOF of its actor
+  std::vector<bool> alive_;
+  std::vector<std::optional<Pending>> pending_;
+  BlackboardParams params_;
+  std::uint64_t tick_ = 0;
+  std::array<std::uint64_t, kRefusalCount> refusals_{};
+  std::uint64_t accepted_ = 0;
+};
+
+// Scales the translational entries of `delta` (a vector over `actor`'s DOFs) to Euclidean
+// length delta_pos and the rotational entries to delta_or; a zero part stays zero.
+// Overflow-safe for any finite input.
+void normalise(const Actor& actor, std::vector<double>& delta, double delta_pos, double delta_or);
+
+}  // namespace dmu

@@ -1,0 +1,54 @@
+#pragma once
+// Both ends of the blackboard protocol in one process, over queues: lets tests run the real
+// session loop and agent runtime on threads, without DDS.
+
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+
+#include "dmu/core/bus.hpp"
+
+namespace dmu {
+
+class InProcessBus {
+ public:
+  class Server final : public ServerBus {
+   public:
+    explicit Server(InProcessBus& bus) : bus_(bus) {}
+    void publish_description(const SessionDescription& d) override;
+    void publish_state(const StateData& s) override;
+    void publish_event(const EventData& e) override;
+    void receive(std::vector<ServerInput>& out, Clock::time_point deadline) override;
+
+   private:
+    InProcessBus& bus_;
+  };
+
+  class Agent final : public AgentBus {
+   public:
+    explicit Agent(InProcessBus& bus) : bus_(bus) {}
+    void announce(const AgentStatusData& s) override;
+    void publish(const Contribution& c) override;
+    std::optional<SessionDescription> description(Clock::time_point deadline) override;
+    std::optional<StateData> next_state(const std::optional<StateData>& after,
+                                        Clock::time_point deadline) override;
+
+   private:
+    InProcessBus& bus_;
+  };
+
+  // What a transport's liveliness tracking would report, and what a controller would send.
+  void inject(ServerInput input);
+  std::vector<EventData> events() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable to_server_cv_;
+  std::condition_variable to_agents_cv_;
+  std::deque<ServerInput> to_server_;
+  std::optional<SessionDescription> description_;
+  std::optional<StateData> state_;
+  std::vector<EventData> events_;
+};
+
+}  // namespace dmu

@@ -1,0 +1,76 @@
+#pragma once
+// The scene model: what a session is about. Immutable once a session starts.
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace dmu {
+
+enum class DofKind { Translational, Rotational };
+
+struct Dof {
+  std::string name;
+  DofKind kind = DofKind::Translational;
+  double lower = 0.0;
+  double upper = 0.0;
+  // A rotational DOF without limits; its value is wrapped to (-pi, pi].
+  bool continuous = false;
+};
+
+struct Actor {
+  std::string name;
+  std::vector<Dof> dofs;
+
+  std::optional<std::size_t> dof_index(std::string_view dof) const;
+};
+
+struct Target {
+  std::string name;
+  double x = 0.0;
+  double y = 0.0;
+  double z = 0.0;
+  double tolerance = 0.0;
+};
+
+// Success criterion of the skeleton's tasks: the actor's position DOFs (those named x, y, z)
+// within `tolerance` of the target.
+struct Goal {
+  std::string actor;
+  std::string target;
+  double tolerance = 0.0;
+};
+
+struct SceneModel {
+  std::vector<Actor> actors;
+  std::vector<Target> targets;
+
+  std::optional<std::size_t> actor_index(std::string_view actor) const;
+  std::optional<std::size_t> target_index(std::string_view target) const;
+  std::size_t dof_count() const;
+};
+
+// Joint values per actor, each in the order of Actor::dofs.
+using Configuration = std::vector<std::vector<double>>;
+
+struct AgentSpec {
+  std::string id;
+  std::string kind;
+  std::string actor;
+  std::vector<std::string> dofs;  // the DOFs this agent may drive
+  std::uint32_t rate = 1;         // activity period in ticks (paper Fig. 6): 1 = every tick
+  bool paused = false;
+  std::string params;  // kind-specific parameters as YAML flow text ("{}" when none)
+};
+
+// Wraps an angle to (-pi, pi].
+double wrap_angle(double radians);
+
+// Distance between the actor's position DOFs (x, y, z where present) and the target.
+// Missing DOFs do not count, so a planar mobile is measured in the floor plane.
+double goal_distance(const SceneModel& model, const Configuration& q, const Goal& goal);
+
+}  // namespace dmu

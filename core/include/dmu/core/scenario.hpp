@@ -1,0 +1,57 @@
+#pragma once
+// A scenario file (YAML) turned into a session set-up. See docs/scenario-format.md.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "dmu/core/model.hpp"
+
+namespace dmu {
+
+enum class Mode { Lockstep, Realtime };
+std::string_view to_string(Mode m);
+
+struct StopCriteria {
+  std::uint64_t max_ticks = 10000;
+  // Stall: the goal distance has not improved by stall_epsilon within stall_ticks ticks.
+  std::uint64_t stall_ticks = 200;
+  double stall_epsilon = 1e-6;
+};
+
+struct Timing {
+  double tick_period = 0.02;     // realtime: seconds per tick
+  double agent_timeout = 2.0;    // lockstep: seconds to wait for a due agent's answer
+  double startup_timeout = 30.0; // seconds to wait for the scenario's agents to join
+};
+
+struct Scenario {
+  std::string name;
+  std::string source;  // file name or "<built-in>", for messages
+  Mode mode = Mode::Lockstep;
+  double delta_pos = 0.01;  // metres
+  double delta_or = 0.01;   // radians
+  SceneModel model;
+  Configuration start;
+  std::vector<AgentSpec> agents;
+  std::optional<Goal> goal;
+  StopCriteria stop;
+  Timing timing;
+};
+
+// Invalid user input: the message names the file, the place in it and what to change.
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+Scenario parse_scenario(const std::string& yaml_text, const std::string& source);
+Scenario load_scenario(const std::filesystem::path& file);
+
+// The scenario the main job runs when none is given.
+const std::string& builtin_scenario_text();
+
+}  // namespace dmu

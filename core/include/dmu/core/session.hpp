@@ -1,0 +1,85 @@
+#pragma once
+// The blackboard's session loop: publishes the description and a state per tick, collects
+// contributions through a ServerBus, arbitrates with Blackboard, and stops on target reached,
+// max ticks, stall or request. Lockstep or realtime; no DDS in here.
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "dmu/core/blackboard.hpp"
+#include "dmu/core/bus.hpp"
+#include "dmu/core/scenario.hpp"
+
+namespace dmu {
+
+enum class StopReason { TargetReached, MaxTicks, Stall, Stopped, NoAgents };
+std::string_view to_string(StopReason r);
+
+struct SessionOptions {
+  std::string session_id;
+  std::filesystem::path results_dir;  // empty: write no files
+  std::ostream* log = nullptr;        // progress, events, summary; nullptr: silent
+  double progress_interval = 1.0;     // seconds between progress lines
+};
+
+struct AgentReport {
+  std::string id;
+  std::string kind;
+  std::string host;
+  std::uint32_t rate = 1;
+  bool alive = false;
+  std::uint64_t contributions = 0;  // accepted and non-empty
+  std::uint64_t late = 0;           // lockstep ticks it did not answer in time
+  std::uint64_t joins = 0;
+  std::uint64_t losses = 0;
+};
+
+struct SessionResult {
+  StopReason reason = StopReason::Stopped;
+  std::uint64_t ticks = 0;  // ticks applied
+  std::optional<double> goal_distance;
+  Configuration final_configuration;
+  double wall_seconds = 0.0;  // from start-up, agents' joining included
+  double tick_seconds = 0.0;  // from the first tick to the stop
+  // Contribution round trip: from publishing a state to receiving a due agent's answer.
+  std::optional<double> latency_p50_us;
+  std::optional<double> latency_p99_us;
+  std::vector<AgentReport> agents;
+  std::array<std::uint64_t, kRefusalCount> refusals{};
+  std::uint64_t accepted = 0;
+};
+
+// Process exit code for a result: 0 target reached (or, without a goal, max ticks),
+// 2 stall (local minimum), 3 max ticks without reaching the goal, 4 no agent, 5 stopped.
+int exit_code(const Scenario& scenario, const SessionResult& result);
+
+class Session {
+ public:
+  Session(Scenario scenario, ServerBus& bus, SessionOptions options);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  SessionResult run(const std::atomic<bool>& stop_requested);
+
+  const Scenario& scenario() const { return scenario_; }
+  const Blackboard& blackboard() const { return blackboard_; }
+
+ private:
+  struct Impl;
+  Scenario scenario_;
+  ServerBus& bus_;
+  SessionOptions options_;
+  Blackboard blackboard_;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Writes a human-readable summary of a finished session.
+void print_summary(std::ostream& os, const Scenario& scenario, const SessionResult& result,
+                   const std::string& session_id, const std::filesystem::path& results_dir);
+
+}  // namespace dmu

@@ -1,0 +1,127 @@
+#include "dmu/core/agent_runtime.hpp"
+
+#include <algorithm>
+#include <memory>
+
+#include "dmu/core/agents.hpp"
+
+namespace dmu {
+
+namespace {
+
+struct Bound {
+  SessionDescription description;
+  std::size_t index = 0;
+  std::unique_ptr<AgentAlgorithm> algorithm;
+};
+
+}  // namespace
+
+int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool>& stop,
+              AgentRunStats* stats) {
+  using namespace std::chrono_literals;
+  auto log = [&](const std::string& line) {
+    if (options.log) *options.log << "dmu-agent " << options.id << ": " << line << std::endl;
+  };
+  AgentStatusData status{options.id, options.kind, options.host, options.pid,
+                         AgentHealth::Starting, ""};
+  bus.announce(status);
+
+  std::optional<Bound> bound;
+  std::optional<StateData> last;
+  AgentRunStats local;
+  auto waiting_since = Clock::now();
+  bool said_waiting = false;
+
+  // Binds to a (new) session description; returns an exit code on a configuration error.
+  auto bind = [&](SessionDescription d) -> std::optional<int> {
+    const auto it = std::find_if(d.agents.begin(), d.agents.end(),
+                                 [&](const AgentSpec& a) { return a.id == options.id; });
+    std::string error;
+    if (it == d.agents.end()) {
+      error = "scenario '" + d.scenario + "' has no agent with id '" + options.id + "' (it has:";
+      for (const auto& a : d.agents) error += " " + a.id;
+      error += ")";
+    } else if (it->kind != options.kind) {
+      error = "scenario '" + d.scenario + "' declares agent '" + options.id + "' as kind '" +
+              it->kind + "', but this process is kind '" + options.kind + "'";
+    }
+    if (error.empty()) {
+      const auto index = static_cast<std::size_t>(it - d.agents.begin());
+      try {
+        auto algorithm = make_agent(d, index);
+        log("joined session " + d.session_id + " of scenario '" + d.scenario + "'");
+        bound = Bound{std::move(d), index, std::move(algorithm)};
+        ++local.sessions;
+        status.health = AgentHealth::Working;
+        status.message.clear();
+        bus.announce(status);
+        return std::nullopt;
+      } catch (const AgentConfigError& e) {
+        error = e.what();
+      }
+    }
+    log("error: " + error);
+    status.health = AgentHealth::Failed;
+    status.message = error;
+    bus.announce(status);
+    return 2;
+  };
+
+  int code = 0;
+  while (!stop.load()) {
+    if (!bound) {
+      auto d = bus.description(Clock::now() + 100ms);
+      if (!d) {
+        if (!said_waiting && Clock::now() - waiting_since > 3s) {
+          log("waiting for a blackboard...");
+          said_waiting = true;
+        }
+        continue;
+      }
+      if (auto rc = bind(std::move(*d))) {
+        code = *rc;
+        break;
+      }
+    }
+    auto s = bus.next_state(last, Clock::now() + 100ms);
+    if (!s) continue;
+    if (s->session_id != bound->description.session_id) {
+      // A new session (or a restarted blackboard): take its description when it is here.
+      auto d = bus.description(Clock::now() + 100ms);
+      if (!d || d->session_id != s->session_id) continue;
+      bound.reset();
+      last.reset();
+      if (auto rc = bind(std::move(*d))) {
+        code = *rc;
+        break;
+      }
+    }
+    last = s;
+    if (!s->running) {
+      if (options.exit_when_session_stops) {
+        log("session " + s->session_id + " stopped at tick " + std::to_string(s->tick));
+        break;
+      }
+      continue;
+    }
+    if (std::find(s->due.begin(), s->due.end(), bound->index) == s->due.end()) continue;
+    Contribution c;
+    c.agent_id = options.id;
+    c.session_id = s->session_id;
+    c.tick = s->tick;
+    c.actor = bound->description.agents[bound->index].actor;
+    bound->algorithm->compute(*s, c);
+    bus.publish(c);
+    ++local.contributions;
+  }
+  if (code == 0) {
+    status.health = AgentHealth::Leaving;
+    status.message = "stopped";
+    bus.announce(status);
+  }
+  if (stats) *stats = local;
+  return code;
+}
+
+}  // namespace dmu

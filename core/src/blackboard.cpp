@@ -1,0 +1,278 @@
+#include "dmu/core/blackboard.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <stdexcept>
+
+namespace dmu {
+
+std::string_view to_string(Refusal r) {
+  switch (r) {
+    case Refusal::NonFinite: return "non-finite value";
+    case Refusal::UnknownAgent: return "unknown agent";
+    case Refusal::WrongSession: return "wrong session";
+    case Refusal::WrongActor: return "actor not the agent's";
+    case Refusal::UnknownDof: return "unknown DOF";
+    case Refusal::DuplicateDof: return "duplicate DOF";
+    case Refusal::ForbiddenDof: return "DOF the agent may not drive";
+    case Refusal::StaleTick: return "stale tick";
+    case Refusal::FutureTick: return "future tick";
+    case Refusal::Oversize: return "oversize sequence";
+    case Refusal::Paused: return "paused agent";
+    case Refusal::NotDue: return "agent not due at this tick";
+    case Refusal::Duplicate: return "second contribution for the tick";
+    case Refusal::AgentLost: return "agent not alive";
+  }
+  return "?";
+}
+
+namespace {
+
+bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+// Scales the entries of `v` selected by `pick` to Euclidean length `length`.
+template <class Pick>
+void scale_part(std::vector<double>& v, Pick pick, double length) {
+  double max_abs = 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (pick(i)) max_abs = std::max(max_abs, std::abs(v[i]));
+  if (max_abs == 0.0) return;
+  // Divide by the largest entry first so that squaring can neither overflow nor underflow.
+  double sum = 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (pick(i)) {
+      v[i] /= max_abs;
+      sum += v[i] * v[i];
+    }
+  const double factor = length / std::sqrt(sum);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (pick(i)) v[i] *= factor;
+}
+
+}  // namespace
+
+void normalise(const Actor& actor, std::vector<double>& delta, double delta_pos,
+               double delta_or) {
+  assert(delta.size() == actor.dofs.size());
+  scale_part(delta, [&](std::size_t i) { return actor.dofs[i].kind == DofKind::Translational; },
+             delta_pos);
+  scale_part(delta, [&](std::size_t i) { return actor.dofs[i].kind == DofKind::Rotational; },
+             delta_or);
+}
+
+Blackboard::Blackboard(SceneModel model, Configuration start, std::vector<AgentSpec> agents,
+                       BlackboardParams params)
+    : model_(std::move(model)),
+      q_(std::move(start)),
+      agents_(std::move(agents)),
+      params_(std::move(params)) {
+  if (!finite_positive(params_.delta_pos) || !finite_positive(params_.delta_or))
+    throw std::invalid_argument("delta_pos and delta_or must be finite and > 0");
+  if (q_.size() != model_.actors.size())
+    throw std::invalid_argument("start configuration has " + std::to_string(q_.size()) +
+                                " actors, the model " + std::to_string(model_.actors.size()));
+  for (std::size_t a = 0; a < model_.actors.size(); ++a) {
+    const Actor& actor = model_.actors[a];
+    if (q_[a].size() != actor.dofs.size())
+      throw std::invalid_argument("start configuration of actor '" + actor.name + "' has " +
+                                  std::to_string(q_[a].size()) + " values for " +
+                                  std::to_string(actor.dofs.size()) + " DOFs");
+    for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
+      const Dof& dof = actor.dofs[d];
+      const double v = q_[a][d];
+      if (!std::isfinite(v))
+        throw std::invalid_argument("start value of " + actor.name + "." + dof.name +
+                                    " is not finite");
+      if (dof.continuous) {
+        q_[a][d] = wrap_angle(v);
+      } else if (v < dof.lower || v > dof.upper) {
+        throw std::invalid_argument("start value " + std::to_string(v) + " of " + actor.name +
+                                    "." + dof.name + " is outside its limits [" +
+                                    std::to_string(dof.lower) + ", " + std::to_string(dof.upper) +
+                                    "]");
+      }
+    }
+  }
+  std::sort(agents_.begin(), agents_.end(),
+            [](const AgentSpec& a, const AgentSpec& b) { return a.id < b.id; });
+  for (std::size_t i = 0; i < agents_.size(); ++i) {
+    const AgentSpec& spec = agents_[i];
+    if (spec.id.empty()) throw std::invalid_argument("an agent has an empty id");
+    if (i > 0 && agents_[i - 1].id == spec.id)
+      throw std::invalid_argument("two agents have the id '" + spec.id + "'");
+    if (spec.rate == 0)
+      throw std::invalid_argument("agent '" + spec.id + "' has rate 0 (must be >= 1)");
+    const auto ai = model_.actor_index(spec.actor);
+    if (!ai)
+      throw std::invalid_argument("agent '" + spec.id + "' drives unknown actor '" +
+                                  spec.actor + "'");
+    const Actor& actor = model_.actors[*ai];
+    std::vector<bool> may(actor.dofs.size(), false);
+    for (const auto& dof : spec.dofs) {
+      const auto di = actor.dof_index(dof);
+      if (!di)
+        throw std::invalid_argument("agent '" + spec.id + "' may drive '" + dof +
+                                    "', which actor '" + actor.name + "' does not have");
+      may[*di] = true;
+    }
+    agent_actor_.push_back(*ai);
+    agent_may_drive_.push_back(std::move(may));
+  }
+  alive_.assign(agents_.size(), false);
+  pending_.resize(agents_.size());
+}
+
+std::optional<std::size_t> Blackboard::agent_index(std::string_view id) const {
+  const auto it = std::lower_bound(agents_.begin(), agents_.end(), id,
+                                   [](const AgentSpec& a, std::string_view v) { return a.id < v; });
+  if (it == agents_.end() || it->id != id) return std::nullopt;
+  return static_cast<std::size_t>(it - agents_.begin());
+}
+
+bool Blackboard::due(std::size_t agent, std::uint64_t tick) const {
+  const AgentSpec& spec = agents_[agent];
+  return alive_[agent] && !spec.paused && tick % spec.rate == 0;
+}
+
+std::vector<std::size_t> Blackboard::due_agents() const {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < agents_.size(); ++i)
+    if (due(i, tick_)) out.push_back(i);
+  return out;
+}
+
+SubmitResult Blackboard::refuse(Refusal r, std::string detail) {
+  ++refusals_[static_cast<std::size_t>(r)];
+  return SubmitResult{r, std::move(detail)};
+}
+
+SubmitResult Blackboard::submit(const Contribution& c) {
+  const Limits& lim = params_.limits;
+  if (c.agent_id.size() > lim.max_name_length || c.actor.size() > lim.max_name_length ||
+      c.session_id.size() > lim.max_name_length)
+    return refuse(Refusal::Oversize, "a name is longer than " +
+                                         std::to_string(lim.max_name_length) + " characters");
+  const auto ai = agent_index(c.agent_id);
+  if (!ai) return refuse(Refusal::UnknownAgent, "agent '" + c.agent_id + "' is not registered");
+  const std::size_t agent = *ai;
+  const AgentSpec& spec = agents_[agent];
+  if (c.session_id != params_.session_id)
+    return refuse(Refusal::WrongSession, "session '" + c.session_id + "'");
+  if (c.deltas.size() > lim.max_deltas || c.diagnostics.size() > lim.max_diagnostics)
+    return refuse(Refusal::Oversize, std::to_string(c.deltas.size()) + " deltas, " +
+                                         std::to_string(c.diagnostics.size()) + " diagnostics");
+  for (const auto& [name, value] : c.deltas) {
+    if (name.size() > lim.max_name_length)
+      return refuse(Refusal::Oversize, "a DOF name is too long");
+    if (!std::isfinite(value)) return refuse(Refusal::NonFinite, "delta of '" + name + "'");
+  }
+  for (const auto& [name, value] : c.diagnostics) {
+    if (name.size() > lim.max_name_length)
+      return refuse(Refusal::Oversize, "a diagnostic name is too long");
+    if (!std::isfinite(value)) return refuse(Refusal::NonFinite, "diagnostic '" + name + "'");
+  }
+  if (c.tick < tick_)
+    return refuse(Refusal::StaleTick,
+                  "tick " + std::to_string(c.tick) + " < current " + std::to_string(tick_));
+  if (c.tick > tick_)
+    return refuse(Refusal::FutureTick,
+                  "tick " + std::to_string(c.tick) + " > current " + std::to_string(tick_));
+  if (!alive_[agent]) return refuse(Refusal::AgentLost, "agent '" + spec.id + "'");
+  if (spec.paused) return refuse(Refusal::Paused, "agent '" + spec.id + "'");
+  if (!due(agent, tick_)) return refuse(Refusal::NotDue, "rate " + std::to_string(spec.rate));
+  if (pending_[agent]) return refuse(Refusal::Duplicate, "tick " + std::to_string(c.tick));
+
+  const std::size_t actor_index = agent_actor_[agent];
+  const Actor& actor = model_.actors[actor_index];
+  if (c.actor != actor.name)
+    return refuse(Refusal::WrongActor, "'" + c.actor + "' instead of '" + actor.name + "'");
+  std::vector<double> delta(actor.dofs.size(), 0.0);
+  std::vector<bool> seen(actor.dofs.size(), false);
+  for (const auto& [name, value] : c.deltas) {
+    const auto di = actor.dof_index(name);
+    if (!di) return refuse(Refusal::UnknownDof, "'" + name + "' of actor '" + actor.name + "'");
+    if (seen[*di]) return refuse(Refusal::DuplicateDof, "'" + name + "'");
+    if (!agent_may_drive_[agent][*di])
+      return refuse(Refusal::ForbiddenDof, "'" + name + "' for agent '" + spec.id + "'");
+    seen[*di] = true;
+    delta[*di] = value;
+  }
+  normalise(actor, delta, params_.delta_pos, params_.delta_or);
+  pending_[agent] = Pending{std::move(delta)};
+  ++accepted_;
+  return {};
+}
+
+void Blackboard::clamp(std::size_t actor, std::vector<double>& q, bool* clamped) const {
+  const auto& dofs = model_.actors[actor].dofs;
+  for (std::size_t d = 0; d < dofs.size(); ++d) {
+    if (dofs[d].continuous) {
+      q[d] = wrap_angle(q[d]);
+    } else if (q[d] < dofs[d].lower || q[d] > dofs[d].upper) {
+      q[d] = std::clamp(q[d], dofs[d].lower, dofs[d].upper);
+      if (clamped) *clamped = true;
+    }
+  }
+}
+
+StepReport Blackboard::step() {
+  StepReport report;
+  report.tick = tick_;
+  // Sum in agent-id order (agents_ is sorted), never in arrival order: floating-point
+  // addition is not associative, and lockstep runs must be bit-identical.
+  for (std::size_t i = 0; i < agents_.size(); ++i) {
+    if (!pending_[i]) continue;
+    auto& q = q_[agent_actor_[i]];
+    const auto& delta = pending_[i]->delta;
+    for (std::size_t d = 0; d < q.size(); ++d) q[d] += delta[d];
+    report.contributors.push_back(i);
+    pending_[i].reset();
+  }
+  for (std::size_t a = 0; a < q_.size(); ++a) clamp(a, q_[a], &report.clamped);
+  ++tick_;
+  return report;
+}
+
+bool Blackboard::set_paused(std::string_view agent, bool paused) {
+  const auto i = agent_index(agent);
+  if (!i) return false;
+  agents_[*i].paused = paused;
+  if (paused) pending_[*i].reset();
+  return true;
+}
+
+bool Blackboard::set_rate(std::string_view agent, std::uint32_t rate) {
+  if (rate == 0) throw std::invalid_argument("rate must be >= 1");
+  const auto i = agent_index(agent);
+  if (!i) return false;
+  agents_[*i].rate = rate;
+  return true;
+}
+
+void Blackboard::set_deltas(double delta_pos, double delta_or) {
+  if (!finite_positive(delta_pos) || !finite_positive(delta_or))
+    throw std::invalid_argument("delta_pos and delta_or must be finite and > 0");
+  params_.delta_pos = delta_pos;
+  params_.delta_or = delta_or;
+}
+
+void Blackboard::set_alive(std::size_t agent, bool alive) {
+  assert(agent < agents_.size());
+  alive_[agent] = alive;
+  if (!alive) pending_[agent].reset();
+}
+
+void Blackboard::set_configuration(Configuration q) {
+  if (q.size() != q_.size()) throw std::invalid_argument("configuration has the wrong shape");
+  for (std::size_t a = 0; a < q.size(); ++a) {
+    if (q[a].size() != q_[a].size())
+      throw std::invalid_argument("configuration has the wrong shape");
+    for (double v : q[a])
+      if (!std::isfinite(v)) throw std::invalid_argument("configuration value is not finite");
+    clamp(a, q[a], nullptr);
+  }
+  q_ = std::move(q);
+}
+
+}  // namespace dmu

@@ -1,0 +1,58 @@
+#include "dmu/core/model.hpp"
+
+#include <cassert>
+#include <cmath>
+#include <numbers>
+
+namespace dmu {
+
+std::optional<std::size_t> Actor::dof_index(std::string_view dof) const {
+  for (std::size_t i = 0; i < dofs.size(); ++i)
+    if (dofs[i].name == dof) return i;
+  return std::nullopt;
+}
+
+std::optional<std::size_t> SceneModel::actor_index(std::string_view actor) const {
+  for (std::size_t i = 0; i < actors.size(); ++i)
+    if (actors[i].name == actor) return i;
+  return std::nullopt;
+}
+
+std::optional<std::size_t> SceneModel::target_index(std::string_view target) const {
+  for (std::size_t i = 0; i < targets.size(); ++i)
+    if (targets[i].name == target) return i;
+  return std::nullopt;
+}
+
+std::size_t SceneModel::dof_count() const {
+  std::size_t n = 0;
+  for (const auto& a : actors) n += a.dofs.size();
+  return n;
+}
+
+double wrap_angle(double radians) {
+  constexpr double two_pi = 2.0 * std::numbers::pi;
+  double r = std::remainder(radians, two_pi);  // in [-pi, pi]
+  if (r <= -std::numbers::pi) r += two_pi;
+  return r;
+}
+
+double goal_distance(const SceneModel& model, const Configuration& q, const Goal& goal) {
+  const auto ai = model.actor_index(goal.actor);
+  const auto ti = model.target_index(goal.target);
+  assert(ai && ti && "goal validated when the scenario was loaded");
+  const Actor& actor = model.actors[*ai];
+  const Target& target = model.targets[*ti];
+  const double goal_xyz[3] = {target.x, target.y, target.z};
+  const char* names[3] = {"x", "y", "z"};
+  double sum = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    if (const auto di = actor.dof_index(names[k])) {
+      const double d = q[*ai][*di] - goal_xyz[k];
+      sum += d * d;
+    }
+  }
+  return std::sqrt(sum);
+}
+
+}  // namespace dmu

@@ -1,0 +1,328 @@
+#include "dmu/core/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+namespace dmu {
+
+std::string_view to_string(Mode m) { return m == Mode::Lockstep ? "lockstep" : "realtime"; }
+
+namespace {
+
+class Parser {
+ public:
+  explicit Parser(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& what) const {
+    std::ostringstream os;
+    os << source_;
+    if (node.IsDefined() && node.Mark().line >= 0)
+      os << ":" << node.Mark().line + 1 << ":" << node.Mark().column + 1;
+    os << ": " << what;
+    throw ScenarioError(os.str());
+  }
+
+  void only_keys(const YAML::Node& map, const std::set<std::string>& allowed,
+                 const std::string& where) const {
+    if (!map.IsMap()) fail(map, where + " must be a mapping");
+    for (const auto& kv : map) {
+      const auto key = kv.first.as<std::string>();
+      if (!allowed.contains(key)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(kv.first, "unknown key '" + key + "' in " + where + " (allowed: " + list + ")");
+      }
+    }
+  }
+
+  const YAML::Node require(const YAML::Node& map, const std::string& key,
+                           const std::string& where) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined() || n.IsNull()) fail(map, where + " needs '" + key + "'");
+    return n;
+  }
+
+  double number(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be a number");
+    double v = 0.0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(n, what + " must be a number, not '" + n.Scalar() + "'");
+    }
+    if (!std::isfinite(v)) fail(n, what + " must be finite");
+    return v;
+  }
+
+  double positive(const YAML::Node& n, const std::string& what) const {
+    const double v = number(n, what);
+    if (v <= 0.0) fail(n, what + " must be > 0");
+    return v;
+  }
+
+  std::uint64_t count(const YAML::Node& n, const std::string& what, std::uint64_t min) const {
+    const double v = number(n, what);
+    if (v < static_cast<double>(min) || v != std::floor(v) || v > 1e15)
+      fail(n, what + " must be a whole number >= " + std::to_string(min));
+    return static_cast<std::uint64_t>(v);
+  }
+
+  std::string text(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be a string");
+    auto s = n.as<std::string>();
+    if (s.empty()) fail(n, what + " must not be empty");
+    if (s.size() > 128) fail(n, what + " is longer than 128 characters");
+    return s;
+  }
+
+  bool flag(const YAML::Node& n, const std::string& what) const {
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(n, what + " must be true or false");
+    }
+  }
+
+  Scenario parse(const std::string& yaml_text) {
+    YAML::Node root;
+    try {
+      root = YAML::Load(yaml_text);
+    } catch (const YAML::ParserException& e) {
+      throw ScenarioError(source_ + ":" + std::to_string(e.mark.line + 1) + ":" +
+                          std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+    }
+    if (!root.IsMap()) fail(root, "a scenario must be a YAML mapping");
+    only_keys(root,
+              {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period",
+               "agent_timeout", "startup_timeout", "stop", "actors", "targets", "goal", "agents"},
+              "the scenario");
+    Scenario s;
+    s.source = source_;
+    s.name = text(require(root, "name", "the scenario"), "name");
+
+    if (root["angle_unit"]) {
+      const auto unit = text(root["angle_unit"], "angle_unit");
+      if (unit == "deg")
+        angle_ = std::numbers::pi / 180.0;
+      else if (unit == "rad")
+        angle_ = 1.0;
+      else
+        fail(root["angle_unit"], "angle_unit must be 'deg' or 'rad'");
+    }
+    if (root["mode"]) {
+      const auto mode = text(root["mode"], "mode");
+      if (mode == "lockstep")
+        s.mode = Mode::Lockstep;
+      else if (mode == "realtime")
+        s.mode = Mode::Realtime;
+      else
+        fail(root["mode"], "mode must be 'lockstep' or 'realtime', not '" + mode + "'");
+    }
+    s.delta_pos = positive(require(root, "delta_pos", "the scenario"), "delta_pos");
+    s.delta_or = angle_ * positive(require(root, "delta_or", "the scenario"), "delta_or");
+    if (root["tick_period"]) s.timing.tick_period = positive(root["tick_period"], "tick_period");
+    if (root["agent_timeout"])
+      s.timing.agent_timeout = positive(root["agent_timeout"], "agent_timeout");
+    if (root["startup_timeout"])
+      s.timing.startup_timeout = positive(root["startup_timeout"], "startup_timeout");
+    if (const auto stop = root["stop"]) {
+      only_keys(stop, {"max_ticks", "stall_ticks", "stall_epsilon"}, "stop");
+      if (stop["max_ticks"]) s.stop.max_ticks = count(stop["max_ticks"], "stop.max_ticks", 1);
+      if (stop["stall_ticks"])
+        s.stop.stall_ticks = count(stop["stall_ticks"], "stop.stall_ticks", 1);
+      if (stop["stall_epsilon"])
+        s.stop.stall_epsilon = positive(stop["stall_epsilon"], "stop.stall_epsilon");
+    }
+
+    const auto actors = require(root, "actors", "the scenario");
+    if (!actors.IsSequence() || actors.size() == 0) fail(actors, "actors must be a non-empty list");
+    for (const auto& a : actors) parse_actor(a, s);
+
+    if (const auto targets = root["targets"]) {
+      if (!targets.IsSequence()) fail(targets, "targets must be a list");
+      for (const auto& t : targets) {
+        only_keys(t, {"name", "position"}, "a target");
+        Target target;
+        target.name = text(require(t, "name", "a target"), "target name");
+        if (s.model.target_index(target.name)) fail(t, "two targets named '" + target.name + "'");
+        const auto p = require(t, "position", "target '" + target.name + "'");
+        if (!p.IsSequence() || p.size() < 2 || p.size() > 3)
+          fail(p, "position of target '" + target.name + "' must be [x, y] or [x, y, z]");
+        target.x = number(p[0], "target x");
+        target.y = number(p[1], "target y");
+        if (p.size() == 3) target.z = number(p[2], "target z");
+        s.model.targets.push_back(target);
+      }
+    }
+
+    if (const auto g = root["goal"]) {
+      only_keys(g, {"actor", "target", "tolerance"}, "goal");
+      Goal goal;
+      goal.actor = text(require(g, "actor", "goal"), "goal actor");
+      goal.target = text(require(g, "target", "goal"), "goal target");
+      goal.tolerance = positive(require(g, "tolerance", "goal"), "goal tolerance");
+      if (!s.model.actor_index(goal.actor)) fail(g, "goal names unknown actor '" + goal.actor + "'");
+      if (!s.model.target_index(goal.target))
+        fail(g, "goal names unknown target '" + goal.target + "'");
+      const Actor& actor = s.model.actors[*s.model.actor_index(goal.actor)];
+      if (!actor.dof_index("x") && !actor.dof_index("y") && !actor.dof_index("z"))
+        fail(g, "goal actor '" + goal.actor + "' has no position DOF named x, y or z");
+      s.goal = goal;
+    }
+
+    const auto agents = require(root, "agents", "the scenario");
+    if (!agents.IsSequence() || agents.size() == 0) fail(agents, "agents must be a non-empty list");
+    std::set<std::string> ids;
+    for (const auto& a : agents) {
+      only_keys(a, {"id", "kind", "actor", "dofs", "rate", "paused", "params"}, "an agent");
+      AgentSpec spec;
+      spec.id = text(require(a, "id", "an agent"), "agent id");
+      if (!ids.insert(spec.id).second) fail(a, "two agents have the id '" + spec.id + "'");
+      spec.kind = text(require(a, "kind", "agent '" + spec.id + "'"), "agent kind");
+      spec.actor = text(require(a, "actor", "agent '" + spec.id + "'"), "agent actor");
+      const auto ai = s.model.actor_index(spec.actor);
+      if (!ai) fail(a["actor"], "agent '" + spec.id + "' drives unknown actor '" + spec.actor + "'");
+      const Actor& actor = s.model.actors[*ai];
+      const auto dofs = require(a, "dofs", "agent '" + spec.id + "'");
+      if (!dofs.IsSequence() || dofs.size() == 0) fail(dofs, "dofs must be a non-empty list");
+      for (const auto& d : dofs) {
+        auto name = text(d, "DOF name");
+        if (!actor.dof_index(name))
+          fail(d, "agent '" + spec.id + "': actor '" + actor.name + "' has no DOF '" + name + "'");
+        spec.dofs.push_back(std::move(name));
+      }
+      if (a["rate"]) {
+        const auto r = count(a["rate"], "rate of agent '" + spec.id + "'", 1);
+        if (r > 1000000) fail(a["rate"], "rate must be <= 1000000");
+        spec.rate = static_cast<std::uint32_t>(r);
+      }
+      if (a["paused"]) spec.paused = flag(a["paused"], "paused");
+      if (a["params"]) {
+        if (!a["params"].IsMap()) fail(a["params"], "params must be a mapping");
+        YAML::Emitter out;
+        out << YAML::Flow << a["params"];
+        spec.params = out.c_str();
+      } else {
+        spec.params = "{}";
+      }
+      s.agents.push_back(std::move(spec));
+    }
+    return s;
+  }
+
+ private:
+  void parse_actor(const YAML::Node& a, Scenario& s) const {
+    only_keys(a, {"name", "dofs", "start"}, "an actor");
+    Actor actor;
+    actor.name = text(require(a, "name", "an actor"), "actor name");
+    if (s.model.actor_index(actor.name)) fail(a, "two actors named '" + actor.name + "'");
+    const auto dofs = require(a, "dofs", "actor '" + actor.name + "'");
+    if (!dofs.IsSequence() || dofs.size() == 0) fail(dofs, "dofs must be a non-empty list");
+    for (const auto& d : dofs) {
+      only_keys(d, {"name", "type", "lower", "upper", "continuous"}, "a DOF");
+      Dof dof;
+      dof.name = text(require(d, "name", "a DOF"), "DOF name");
+      if (actor.dof_index(dof.name)) fail(d, "two DOFs named '" + dof.name + "'");
+      const auto type = text(require(d, "type", "DOF '" + dof.name + "'"), "DOF type");
+      if (type == "translational")
+        dof.kind = DofKind::Translational;
+      else if (type == "rotational")
+        dof.kind = DofKind::Rotational;
+      else
+        fail(d["type"], "DOF type must be 'translational' or 'rotational', not '" + type + "'");
+      const double unit = dof.kind == DofKind::Rotational ? angle_ : 1.0;
+      if (d["continuous"]) dof.continuous = flag(d["continuous"], "continuous");
+      if (dof.continuous) {
+        if (dof.kind != DofKind::Rotational)
+          fail(d, "DOF '" + dof.name + "': only a rotational DOF can be continuous");
+        if (d["lower"] || d["upper"])
+          fail(d, "DOF '" + dof.name + "' is continuous and so has no lower/upper");
+        dof.lower = -std::numbers::pi;
+        dof.upper = std::numbers::pi;
+      } else {
+        dof.lower = unit * number(require(d, "lower", "DOF '" + dof.name + "'"), "lower");
+        dof.upper = unit * number(require(d, "upper", "DOF '" + dof.name + "'"), "upper");
+        if (!(dof.lower < dof.upper)) fail(d, "DOF '" + dof.name + "': lower must be < upper");
+      }
+      actor.dofs.push_back(std::move(dof));
+    }
+    std::vector<double> q(actor.dofs.size(), 0.0);
+    for (std::size_t i = 0; i < actor.dofs.size(); ++i) {
+      const Dof& dof = actor.dofs[i];
+      if (!dof.continuous && (0.0 < dof.lower || 0.0 > dof.upper))
+        q[i] = 0.5 * (dof.lower + dof.upper);  // default start: zero, or mid-range
+    }
+    if (const auto start = a["start"]) {
+      if (!start.IsMap()) fail(start, "start must map DOF names to values");
+      for (const auto& kv : start) {
+        const auto name = kv.first.as<std::string>();
+        const auto di = actor.dof_index(name);
+        if (!di) fail(kv.first, "start names unknown DOF '" + name + "' of '" + actor.name + "'");
+        const Dof& dof = actor.dofs[*di];
+        const double unit = dof.kind == DofKind::Rotational ? angle_ : 1.0;
+        const double v = unit * number(kv.second, "start value of '" + name + "'");
+        if (dof.continuous)
+          q[*di] = wrap_angle(v);
+        else if (v < dof.lower || v > dof.upper)
+          fail(kv.second, "start value of '" + name + "' is outside its limits");
+        else
+          q[*di] = v;
+      }
+    }
+    s.model.actors.push_back(std::move(actor));
+    s.start.push_back(std::move(q));
+  }
+
+  std::string source_;
+  double angle_ = std::numbers::pi / 180.0;  // scenario angles are in degrees by default
+};
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& yaml_text, const std::string& source) {
+  return Parser(source).parse(yaml_text);
+}
+
+Scenario load_scenario(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ScenarioError(file.string() + ": cannot open the scenario file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), file.string());
+}
+
+const std::string& builtin_scenario_text() {
+  // A planar mobile (x, y, theta) drawn to a target across the floor while a drift agent
+  // pushes it sideways every third tick: the smallest scene that shows rates,
+  // normalisation and arbitration at work.
+  static const std::string text = R"(name: planar-mobile
+mode: lockstep
+angle_unit: deg
+delta_pos: 0.02
+delta_or: 2
+stop: {max_ticks: 5000, stall_ticks: 200}
+actors:
+  - name: mobile
+    dofs:
+      - {name: x, type: translational, lower: -10, upper: 10}
+      - {name: y, type: translational, lower: -10, upper: 10}
+      - {name: theta, type: rotational, continuous: true}
+    start: {x: -4, y: -3, theta: 0}
+targets:
+  - {name: goal, position: [4, 3, 0]}
+goal: {actor: mobile, target: goal, tolerance: 0.02}
+agents:
+  - {id: attraction, kind: attraction, actor: mobile, dofs: [x, y, theta], rate: 1,
+     params: {target: goal}}
+  - {id: drift, kind: constant, actor: mobile, dofs: [x, y], rate: 3,
+     params: {delta: {x: 0.3, y: -1}}}
+)";
+  return text;
+}
+
+}  // namespace dmu

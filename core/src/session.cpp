@@ -1,0 +1,550 @@
+#include "dmu/core/session.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <algorithm>
+#include <fstream>
+#include <iomanip>
+#include <numbers>
+#include <sstream>
+
+namespace dmu {
+
+std::string_view to_string(StopReason r) {
+  switch (r) {
+    case StopReason::TargetReached: return "target reached";
+    case StopReason::MaxTicks: return "max ticks";
+    case StopReason::Stall: return "local minimum: operator help needed";
+    case StopReason::Stopped: return "stopped";
+    case StopReason::NoAgents: return "no agent joined";
+  }
+  return "?";
+}
+
+std::string_view to_string(EventKind k) {
+  switch (k) {
+    case EventKind::SessionStarted: return "session-started";
+    case EventKind::AgentJoined: return "agent-joined";
+    case EventKind::AgentLost: return "agent-lost";
+    case EventKind::AgentLate: return "agent-late";
+    case EventKind::ContributionRefused: return "contribution-refused";
+    case EventKind::ControlApplied: return "control-applied";
+    case EventKind::ControlRefused: return "control-refused";
+    case EventKind::TargetReached: return "target-reached";
+    case EventKind::Stall: return "stall";
+    case EventKind::MaxTicks: return "max-ticks";
+    case EventKind::SessionStopped: return "session-stopped";
+  }
+  return "?";
+}
+
+int exit_code(const Scenario& scenario, const SessionResult& result) {
+  switch (result.reason) {
+    case StopReason::TargetReached: return 0;
+    case StopReason::MaxTicks: return scenario.goal ? 3 : 0;
+    case StopReason::Stall: return 2;
+    case StopReason::NoAgents: return 4;
+    case StopReason::Stopped: return 5;
+  }
+  return 1;
+}
+
+namespace {
+
+BlackboardParams params_for(const Scenario& s, const SessionOptions& o) {
+  BlackboardParams p;
+  p.session_id = o.session_id;
+  p.delta_pos = s.delta_pos;
+  p.delta_or = s.delta_or;
+  return p;
+}
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+Clock::duration to_duration(double seconds) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+}
+
+}  // namespace
+
+struct Session::Impl {
+  Session& s;
+  Blackboard& bb;
+  SessionResult result;
+  std::vector<AgentReport> reports;
+  std::vector<ControlData> pending_controls;
+  std::array<std::uint64_t, kRefusalCount> logged_refusals{};
+  std::ofstream trajectory;
+  std::ofstream events;
+  Clock::time_point last_flush = Clock::now();
+  bool stop_now = false;
+  Clock::time_point first_tick{};
+  Clock::time_point state_published{};
+  std::vector<float> latencies_us;  // a sample per accepted contribution
+
+  explicit Impl(Session& session) : s(session), bb(session.blackboard_) {
+    for (const auto& a : bb.agents())
+      reports.push_back(AgentReport{a.id, a.kind, "", a.rate, false, 0, 0, 0, 0});
+  }
+
+  void log(const std::string& line) const {
+    if (s.options_.log) *s.options_.log << line << std::endl;
+  }
+
+  void event(EventKind kind, const std::string& agent, const std::string& text,
+             double value = 0.0) {
+    EventData e{s.options_.session_id, bb.tick(), kind, agent, text, value};
+    s.bus_.publish_event(e);
+    if (events.is_open())
+      events << e.tick << '\t' << to_string(kind) << '\t' << agent << '\t' << text << '\n';
+  }
+
+  void open_results() {
+    const auto& dir = s.options_.results_dir;
+    if (dir.empty()) return;
+    std::filesystem::create_directories(dir);
+    trajectory.open(dir / "trajectory.csv", std::ios::binary | std::ios::trunc);
+    events.open(dir / "events.log", std::ios::binary | std::ios::trunc);
+    if (!trajectory || !events)
+      throw std::runtime_error("cannot write the results folder " + dir.string());
+    trajectory << "tick";
+    for (const auto& actor : bb.model().actors)
+      for (const auto& dof : actor.dofs) trajectory << ',' << actor.name << '.' << dof.name;
+    trajectory << ",contributors\n";
+  }
+
+  // One row per tick: the configuration at that tick and the agents whose contributions
+  // produced it. %.17g round-trips doubles, so identical runs give identical bytes.
+  void write_row(std::uint64_t tick, const std::vector<std::size_t>& contributors) {
+    if (!trajectory.is_open()) return;
+    char buf[40];
+    trajectory << tick;
+    for (const auto& q : bb.configuration())
+      for (double v : q) {
+        std::snprintf(buf, sizeof buf, ",%.17g", v);
+        trajectory << buf;
+      }
+    trajectory << ',';
+    for (std::size_t i = 0; i < contributors.size(); ++i)
+      trajectory << (i ? ";" : "") << bb.agents()[contributors[i]].id;
+    trajectory << '\n';
+    // Flush at least once a second so a killed server loses at most a second of rows.
+    if (Clock::now() - last_flush > std::chrono::seconds(1)) {
+      trajectory.flush();
+      events.flush();
+      last_flush = Clock::now();
+    }
+  }
+
+  void handle(ServerInput& input) {
+    if (auto* c = std::get_if<Contribution>(&input)) {
+      const auto r = bb.submit(*c);
+      if (r.accepted()) {
+        latencies_us.push_back(static_cast<float>(
+            std::chrono::duration<double, std::micro>(Clock::now() - state_published).count()));
+        if (!c->deltas.empty())
+          if (auto i = bb.agent_index(c->agent_id)) ++reports[*i].contributions;
+        return;
+      }
+      // Rate-limited: the first 5 of each reason, then every 1000th.
+      auto& n = logged_refusals[static_cast<std::size_t>(*r.refusal)];
+      ++n;
+      if (n <= 5 || n % 1000 == 0) {
+        const std::string text = "refused contribution of '" + c->agent_id + "' for tick " +
+                                 std::to_string(c->tick) + ": " +
+                                 std::string(to_string(*r.refusal)) + " (" + r.detail + ")" +
+                                 (n > 1 ? " [" + std::to_string(n) + " so far]" : "");
+        log("  tick " + std::to_string(bb.tick()) + ": " + text);
+        event(EventKind::ContributionRefused, c->agent_id, text, static_cast<double>(n));
+      }
+    } else if (auto* seen = std::get_if<AgentSeen>(&input)) {
+      const auto& st = seen->status;
+      const auto i = bb.agent_index(st.agent_id);
+      if (!i) {
+        log("  agent '" + st.agent_id + "' (" + st.kind + ") on " + st.host +
+            " is not in the scenario; ignored");
+        return;
+      }
+      if (st.health == AgentHealth::Leaving || st.health == AgentHealth::Failed) {
+        lose(*i, st.health == AgentHealth::Failed ? "failed: " + st.message : "left");
+        return;
+      }
+      reports[*i].host = st.host;
+      if (!bb.alive(*i)) {
+        bb.set_alive(*i, true);
+        ++reports[*i].joins;
+        reports[*i].alive = true;
+        const std::string text = "agent '" + st.agent_id + "' (" + st.kind + ") joined from " +
+                                 st.host + " pid " + std::to_string(st.pid);
+        log("  tick " + std::to_string(bb.tick()) + ": " + text);
+        event(EventKind::AgentJoined, st.agent_id, text);
+      }
+    } else if (auto* gone = std::get_if<AgentGone>(&input)) {
+      if (const auto i = bb.agent_index(gone->agent_id)) lose(*i, gone->why);
+    } else if (auto* ctl = std::get_if<ControlData>(&input)) {
+      if (ctl->command == ControlCommand::Stop) {
+        stop_now = true;
+        event(EventKind::ControlApplied, "", "stop requested by " + ctl->issuer);
+      } else {
+        pending_controls.push_back(*ctl);  // applied at the next tick
+      }
+    }
+  }
+
+  void lose(std::size_t i, const std::string& why) {
+    if (!bb.alive(i)) return;
+    bb.set_alive(i, false);
+    reports[i].alive = false;
+    ++reports[i].losses;
+    const std::string text = "agent '" + bb.agents()[i].id + "' lost: " + why;
+    log("  tick " + std::to_string(bb.tick()) + ": " + text);
+    event(EventKind::AgentLost, bb.agents()[i].id, text);
+  }
+
+  void apply_controls() {
+    for (const auto& c : pending_controls) {
+      std::string error;
+      std::string done;
+      try {
+        switch (c.command) {
+          case ControlCommand::PauseAgent:
+          case ControlCommand::WorkAgent: {
+            const bool pause = c.command == ControlCommand::PauseAgent;
+            if (!bb.set_paused(c.agent_id, pause))
+              error = "unknown agent '" + c.agent_id + "'";
+            else
+              done = std::string(pause ? "paused" : "resumed") + " agent '" + c.agent_id + "'";
+            break;
+          }
+          case ControlCommand::SetRate:
+            if (!bb.set_rate(c.agent_id, c.rate)) {
+              error = "unknown agent '" + c.agent_id + "'";
+            } else {
+              done = "rate of '" + c.agent_id + "' set to " + std::to_string(c.rate);
+              reports[*bb.agent_index(c.agent_id)].rate = c.rate;
+            }
+            break;
+          case ControlCommand::SetDeltas:
+            bb.set_deltas(c.delta_pos, c.delta_or);
+            done = "delta_pos/delta_or set";
+            break;
+          case ControlCommand::Start:
+            error = "the session is already running";
+            break;
+          case ControlCommand::Stop:
+            break;
+          case ControlCommand::Invalid:
+            error = "unknown control command";
+            break;
+        }
+      } catch (const std::invalid_argument& e) {
+        error = e.what();
+      }
+      if (error.empty()) {
+        log("  tick " + std::to_string(bb.tick()) + ": " + done + " (by " + c.issuer + ")");
+        event(EventKind::ControlApplied, c.agent_id, done);
+      } else {
+        log("  tick " + std::to_string(bb.tick()) + ": refused control from " + c.issuer + ": " +
+            error);
+        event(EventKind::ControlRefused, c.agent_id, error);
+      }
+    }
+    pending_controls.clear();
+  }
+
+  StateData state(bool running) const {
+    StateData st;
+    st.session_id = s.options_.session_id;
+    st.tick = bb.tick();
+    st.q = bb.configuration();
+    if (running)
+      for (auto i : bb.due_agents()) st.due.push_back(static_cast<std::uint16_t>(i));
+    st.delta_pos = bb.delta_pos();
+    st.delta_or = bb.delta_or();
+    st.running = running;
+    return st;
+  }
+
+  bool all_alive() const {
+    for (std::size_t i = 0; i < bb.agents().size(); ++i)
+      if (!bb.alive(i)) return false;
+    return true;
+  }
+
+  bool any_alive() const {
+    for (std::size_t i = 0; i < bb.agents().size(); ++i)
+      if (bb.alive(i)) return true;
+    return false;
+  }
+
+  void receive_until(Clock::time_point deadline, const std::atomic<bool>& stop,
+                     const auto& done) {
+    std::vector<ServerInput> inputs;
+    while (!done() && !stop_now && !stop.load()) {
+      const auto now = Clock::now();
+      if (now >= deadline) break;
+      // Wake at least every 100 ms to notice a stop request.
+      inputs.clear();
+      s.bus_.receive(inputs, std::min(deadline, now + std::chrono::milliseconds(100)));
+      for (auto& in : inputs) handle(in);
+    }
+  }
+
+  SessionResult run(const std::atomic<bool>& stop) {
+    const Scenario& sc = s.scenario_;
+    const auto started = Clock::now();
+    open_results();
+
+    SessionDescription d;
+    d.session_id = s.options_.session_id;
+    d.scenario = sc.name;
+    d.mode = sc.mode;
+    d.delta_pos = sc.delta_pos;
+    d.delta_or = sc.delta_or;
+    d.model = sc.model;
+    d.agents = bb.agents();
+    d.goal = sc.goal;
+    s.bus_.publish_description(d);
+    log("dmu-blackboard: scenario '" + sc.name + "' (" + std::string(to_string(sc.mode)) +
+        "), session " + d.session_id + ", " + std::to_string(bb.agents().size()) + " agents, " +
+        std::to_string(bb.model().dof_count()) + " DOF");
+
+    // Lockstep waits for every agent of the scenario so that the run is reproducible;
+    // realtime starts at once and takes agents as they come.
+    if (sc.mode == Mode::Lockstep) {
+      std::ostringstream os;
+      os << "waiting for agents (up to " << sc.timing.startup_timeout << " s)...";
+      log(os.str());
+      receive_until(started + to_duration(sc.timing.startup_timeout), stop,
+                    [&] { return all_alive(); });
+      if (!all_alive()) {
+        std::string missing;
+        for (std::size_t i = 0; i < bb.agents().size(); ++i)
+          if (!bb.alive(i)) missing += " " + bb.agents()[i].id;
+        log("warning: agents missing after the start-up timeout:" + missing);
+      }
+      if (!any_alive() && !stop.load() && !stop_now) return finish(StopReason::NoAgents, started);
+    }
+    event(EventKind::SessionStarted, "", "scenario " + sc.name);
+    log("session started");
+
+    std::optional<double> best;
+    std::uint64_t best_tick = 0;
+    auto progress = [&](double distance) {
+      if (!best || distance < *best - sc.stop.stall_epsilon) {
+        best = distance;
+        best_tick = bb.tick();
+      }
+    };
+    auto distance = [&]() -> std::optional<double> {
+      if (!sc.goal) return std::nullopt;
+      return goal_distance(bb.model(), bb.configuration(), *sc.goal);
+    };
+    write_row(bb.tick(), {});
+    if (auto dist = distance()) {
+      progress(*dist);
+      if (*dist <= sc.goal->tolerance) return finish(StopReason::TargetReached, started);
+    }
+
+    const auto period = to_duration(sc.timing.tick_period);
+    first_tick = Clock::now();
+    auto tick_start = Clock::now();
+    auto last_progress = Clock::now();
+    Configuration previous = bb.configuration();
+    std::uint64_t unchanged_since = bb.tick();
+    while (true) {
+      if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
+      apply_controls();
+      const StateData st = state(true);
+      state_published = Clock::now();
+      s.bus_.publish_state(st);
+      if (sc.mode == Mode::Lockstep) {
+        const auto deadline = Clock::now() + to_duration(sc.timing.agent_timeout);
+        auto all_answered = [&] {
+          for (auto i : st.due)
+            if (bb.alive(i) && !bb.answered(i)) return false;
+          return true;
+        };
+        receive_until(deadline, stop, all_answered);
+        if (!all_answered() && !stop.load() && !stop_now)
+          for (auto i : st.due)
+            if (bb.alive(i) && !bb.answered(i)) {
+              ++reports[i].late;
+              const std::string text = "agent '" + bb.agents()[i].id + "' did not answer tick " +
+                                       std::to_string(st.tick) + " within " +
+                                       std::to_string(static_cast<int>(sc.timing.agent_timeout * 1000)) + " ms";
+              log("  " + text);
+              event(EventKind::AgentLate, bb.agents()[i].id, text);
+            }
+      } else {
+        tick_start += period;
+        if (tick_start < Clock::now()) tick_start = Clock::now();  // running behind: no burst
+        receive_until(tick_start, stop, [] { return false; });
+      }
+      if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
+
+      const StepReport report = bb.step();
+      std::vector<std::size_t> moved;
+      for (auto i : report.contributors) moved.push_back(i);
+      write_row(bb.tick(), moved);
+      result.ticks = bb.tick();
+
+      const auto dist = distance();
+      if (dist) {
+        progress(*dist);
+        if (*dist <= sc.goal->tolerance) return finish(StopReason::TargetReached, started);
+        if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
+      } else {
+        if (bb.configuration() != previous) {
+          previous = bb.configuration();
+          unchanged_since = bb.tick();
+        } else if (bb.tick() - unchanged_since >= sc.stop.stall_ticks) {
+          return finish(StopReason::Stall, started);
+        }
+      }
+      if (bb.tick() >= sc.stop.max_ticks) return finish(StopReason::MaxTicks, started);
+      if (seconds_since(last_progress) >= s.options_.progress_interval) {
+        last_progress = Clock::now();
+        std::ostringstream os;
+        os << "  tick " << bb.tick() << std::fixed << std::setprecision(0) << " ("
+           << bb.tick() / std::max(1e-9, seconds_since(first_tick)) << " ticks/s)";
+        if (dist) os << std::setprecision(4) << ", distance to target " << *dist << " m";
+        log(os.str());
+      }
+    }
+  }
+
+  SessionResult finish(StopReason reason, Clock::time_point started) {
+    result.reason = reason;
+    result.ticks = bb.tick();
+    if (s.scenario_.goal)
+      result.goal_distance = goal_distance(bb.model(), bb.configuration(), *s.scenario_.goal);
+    result.final_configuration = bb.configuration();
+    result.wall_seconds = seconds_since(started);
+    if (first_tick != Clock::time_point{}) result.tick_seconds = seconds_since(first_tick);
+    if (!latencies_us.empty()) {
+      auto pct = [&](double p) {
+        const auto k = static_cast<std::size_t>(p * static_cast<double>(latencies_us.size() - 1));
+        std::nth_element(latencies_us.begin(), latencies_us.begin() + k, latencies_us.end());
+        return static_cast<double>(latencies_us[k]);
+      };
+      result.latency_p50_us = pct(0.50);
+      result.latency_p99_us = pct(0.99);
+    }
+    result.agents = reports;
+    result.refusals = bb.refusal_counts();
+    result.accepted = bb.accepted_count();
+    switch (reason) {
+      case StopReason::TargetReached:
+        event(EventKind::TargetReached, "", "target reached", result.goal_distance.value_or(0));
+        break;
+      case StopReason::Stall:
+        event(EventKind::Stall, "", std::string(to_string(reason)));
+        break;
+      case StopReason::MaxTicks:
+        event(EventKind::MaxTicks, "", "max ticks reached");
+        break;
+      default:
+        break;
+    }
+    s.bus_.publish_state(state(false));
+    event(EventKind::SessionStopped, "", std::string(to_string(reason)));
+    trajectory.flush();
+    events.flush();
+    if (!s.options_.results_dir.empty()) write_summary_file();
+    return result;
+  }
+
+  void write_summary_file() const {
+    std::ofstream out(s.options_.results_dir / "summary.yaml", std::ios::trunc);
+    out << "scenario: " << s.scenario_.name << "\n"
+        << "session_id: " << s.options_.session_id << "\n"
+        << "mode: " << to_string(s.scenario_.mode) << "\n"
+        << "result: \"" << to_string(result.reason) << "\"\n"
+        << "exit_code: " << exit_code(s.scenario_, result) << "\n"
+        << "ticks: " << result.ticks << "\n"
+        << "wall_seconds: " << result.wall_seconds << "\n"
+        << "tick_seconds: " << result.tick_seconds << "\n"
+        << "ticks_per_second: "
+        << (result.tick_seconds > 0 ? static_cast<double>(result.ticks) / result.tick_seconds : 0.0)
+        << "\n";
+    if (result.latency_p50_us)
+      out << "latency_p50_us: " << *result.latency_p50_us << "\n"
+          << "latency_p99_us: " << *result.latency_p99_us << "\n";
+    if (result.goal_distance) out << "goal_distance: " << *result.goal_distance << "\n";
+    out << "accepted_contributions: " << result.accepted << "\n"
+        << "refused:\n";
+    for (std::size_t r = 0; r < kRefusalCount; ++r)
+      out << "  \"" << to_string(static_cast<Refusal>(r)) << "\": " << result.refusals[r] << "\n";
+    out << "agents:\n";
+    for (const auto& a : result.agents)
+      out << "  - {id: " << a.id << ", kind: " << a.kind << ", rate: " << a.rate
+          << ", contributions: " << a.contributions << ", late: " << a.late
+          << ", joins: " << a.joins << ", losses: " << a.losses << "}\n";
+  }
+};
+
+Session::Session(Scenario scenario, ServerBus& bus, SessionOptions options)
+    : scenario_(std::move(scenario)),
+      bus_(bus),
+      options_(std::move(options)),
+      blackboard_(scenario_.model, scenario_.start, scenario_.agents,
+                  params_for(scenario_, options_)),
+      impl_(std::make_unique<Impl>(*this)) {}
+
+Session::~Session() = default;
+
+SessionResult Session::run(const std::atomic<bool>& stop_requested) {
+  return impl_->run(stop_requested);
+}
+
+void print_summary(std::ostream& os, const Scenario& scenario, const SessionResult& r,
+                   const std::string& session_id, const std::filesystem::path& results_dir) {
+  os << "\n== " << scenario.name << " (" << to_string(scenario.mode) << "), session "
+     << session_id << " ==\n";
+  os << "result:  " << to_string(r.reason) << " after " << r.ticks << " ticks";
+  if (r.goal_distance && scenario.goal)
+    os << " (distance to '" << scenario.goal->target << "' " << std::setprecision(4)
+       << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m)";
+  os << "\n";
+  os << std::fixed << std::setprecision(3) << "time:    " << r.wall_seconds << " s in all, "
+     << r.tick_seconds << " s ticking";
+  if (r.tick_seconds > 0)
+    os << std::setprecision(0) << ", " << static_cast<double>(r.ticks) / r.tick_seconds
+       << " ticks/s";
+  if (r.latency_p50_us)
+    os << std::setprecision(0) << "; contribution round trip p50 " << *r.latency_p50_us
+       << " us, p99 " << *r.latency_p99_us << " us";
+  os << "\n" << std::defaultfloat;
+  os << "agents:\n";
+  for (const auto& a : r.agents)
+    os << "  " << std::left << std::setw(16) << a.id << std::setw(12) << a.kind << " rate "
+       << a.rate << ", " << a.contributions << " contributions, " << a.late << " late, "
+       << a.joins << " joins, " << a.losses << " losses" << (a.alive ? "" : " (not alive)")
+       << "\n";
+  std::uint64_t refused = 0;
+  for (auto n : r.refusals) refused += n;
+  os << "refused: " << refused;
+  for (std::size_t i = 0; i < kRefusalCount; ++i)
+    if (r.refusals[i]) os << (refused ? " | " : "") << to_string(static_cast<Refusal>(i)) << ": " << r.refusals[i];
+  os << "\n";
+  os << "final configuration:\n";
+  for (std::size_t a = 0; a < scenario.model.actors.size(); ++a) {
+    const Actor& actor = scenario.model.actors[a];
+    os << "  " << actor.name << ":";
+    for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
+      const double v = r.final_configuration[a][d];
+      if (actor.dofs[d].kind == DofKind::Rotational)
+        os << " " << actor.dofs[d].name << "=" << std::setprecision(4) << v * 180 / std::numbers::pi
+           << " deg";
+      else
+        os << " " << actor.dofs[d].name << "=" << std::setprecision(4) << v << " m";
+    }
+    os << "\n";
+  }
+  if (!results_dir.empty()) os << "results: " << results_dir.string() << "/\n";
+}
+
+}  // namespace dmu

@@ -1,0 +1,69 @@
+#pragma once
+// The blackboard protocol over eProsima Fast DDS: one participant per process, the topics and
+// QoS of docs/architecture.md, and liveliness tracking that turns a dead agent into AgentGone
+// within about a second.
+
+#include <memory>
+#include <string>
+
+#include "dmu/core/bus.hpp"
+
+namespace dmu::dds {
+
+enum class Transport { Default, SharedMemory, Udp };
+
+struct DdsOptions {
+  int domain = 0;
+  Transport transport = Transport::Default;
+  std::string participant_name = "dmu";
+};
+
+// Parses "default", "shm" or "udp"; throws std::invalid_argument otherwise.
+Transport parse_transport(const std::string& text);
+
+// Domain from the DMU_DOMAIN environment variable, else `fallback`.
+int default_domain(int fallback = 0);
+
+class DdsServerBus final : public ServerBus {
+ public:
+  explicit DdsServerBus(const DdsOptions& options);
+  ~DdsServerBus() override;
+  void publish_description(const SessionDescription& d) override;
+  void publish_state(const StateData& s) override;
+  void publish_event(const EventData& e) override;
+  void receive(std::vector<ServerInput>& out, Clock::time_point deadline) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class DdsAgentBus final : public AgentBus {
+ public:
+  DdsAgentBus(const DdsOptions& options, const std::string& agent_id);
+  ~DdsAgentBus() override;
+  void announce(const AgentStatusData& s) override;
+  void publish(const Contribution& c) override;
+  std::optional<SessionDescription> description(Clock::time_point deadline) override;
+  std::optional<StateData> next_state(const std::optional<StateData>& after,
+                                      Clock::time_point deadline) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Sends control commands (the dmu-ctl and viewer side of the control topic).
+class DdsControlClient {
+ public:
+  explicit DdsControlClient(const DdsOptions& options);
+  ~DdsControlClient();
+  // Waits up to `match_timeout` for the blackboard's control reader, then sends.
+  bool send(const ControlData& c, Clock::duration match_timeout);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace dmu::dds

@@ -1,0 +1,417 @@
+#include "dmu/dds/dds_bus.hpp"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+
+#include <array>
+#include <condition_variable>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "dmu/dds/convert.hpp"
+#include "dmuPubSubTypes.h"
+
+namespace dmu::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::Duration_t;
+
+Transport parse_transport(const std::string& text) {
+  if (text == "default") return Transport::Default;
+  if (text == "shm") return Transport::SharedMemory;
+  if (text == "udp") return Transport::Udp;
+  throw std::invalid_argument("transport must be default, shm or udp, not '" + text + "'");
+}
+
+int default_domain(int fallback) {
+  if (const char* env = std::getenv("DMU_DOMAIN")) {
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (end != env && *end == '\0' && v >= 0 && v <= 232) return static_cast<int>(v);
+    throw std::invalid_argument("DMU_DOMAIN must be a DDS domain id in 0..232, not '" +
+                                std::string(env) + "'");
+  }
+  return fallback;
+}
+
+namespace {
+
+// Topic names: see docs/architecture.md.
+constexpr const char* kDescriptionTopic = "dmu/scene_description";
+constexpr const char* kStateTopic = "dmu/scene_state";
+constexpr const char* kContributionTopic = "dmu/contribution";
+constexpr const char* kStatusTopic = "dmu/agent_status";
+constexpr const char* kControlTopic = "dmu/control";
+constexpr const char* kEventTopic = "dmu/events";
+
+// A dead process must be noticed in about a second (Fast DDS defaults: 20 s).
+const Duration_t kLivelinessLease{1, 0};
+const Duration_t kLivelinessAnnouncement{0, 250'000'000};
+const Duration_t kParticipantLease{3, 0};
+const Duration_t kParticipantAnnouncement{0, 500'000'000};
+// A lost packet on a reliable topic costs one heartbeat period (default 3 s).
+const Duration_t kHeartbeat{0, 50'000'000};
+
+using Key = std::array<unsigned char, 16>;
+Key key_of(const fdds::InstanceHandle_t& h) {
+  Key k{};
+  std::memcpy(k.data(), static_cast<const eprosima::fastrtps::rtps::octet*>(h.value), k.size());
+  return k;
+}
+
+// Owns a participant and everything created from it; deletes it all in the destructor.
+class Node {
+ public:
+  explicit Node(const DdsOptions& o) {
+    fdds::DomainParticipantQos qos;
+    qos.name(o.participant_name);
+    auto& disc = qos.wire_protocol().builtin.discovery_config;
+    disc.leaseDuration = kParticipantLease;
+    disc.leaseDuration_announcementperiod = kParticipantAnnouncement;
+    if (o.transport != Transport::Default) {
+      qos.transport().use_builtin_transports = false;
+      if (o.transport == Transport::SharedMemory) {
+        qos.transport().user_transports.push_back(
+            std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+      } else {
+        qos.transport().user_transports.push_back(
+            std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+      }
+    }
+    participant_ =
+        fdds::DomainParticipantFactory::get_instance()->create_participant(o.domain, qos);
+    if (!participant_)
+      throw std::runtime_error("cannot create a DDS participant on domain " +
+                               std::to_string(o.domain));
+    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    if (!publisher_ || !subscriber_) throw std::runtime_error("cannot create DDS publisher");
+  }
+
+  ~Node() {
+    if (participant_) {
+      participant_->delete_contained_entities();
+      fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    }
+  }
+
+  template <class PubSubType>
+  fdds::Topic* topic(const char* name) {
+    fdds::TypeSupport type(new PubSubType());
+    const std::string type_name = type.get_type_name();
+    if (!participant_->find_type(type_name)) type.register_type(participant_);
+    if (auto* t = participant_->find_topic(name, Duration_t{0, 0})) return t;
+    auto* t = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+    if (!t) throw std::runtime_error(std::string("cannot create DDS topic ") + name);
+    return t;
+  }
+
+  fdds::DataWriter* writer(fdds::Topic* t, const fdds::DataWriterQos& qos) {
+    auto* w = publisher_->create_datawriter(t, qos);
+    if (!w) throw std::runtime_error("cannot create DDS writer for " + t->get_name());
+    return w;
+  }
+
+  fdds::DataReader* reader(fdds::Topic* t, const fdds::DataReaderQos& qos,
+                           fdds::DataReaderListener* listener) {
+    auto* r = subscriber_->create_datareader(t, qos, listener, fdds::StatusMask::all());
+    if (!r) throw std::runtime_error("cannot create DDS reader for " + t->get_name());
+    return r;
+  }
+
+ private:
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+};
+
+enum class Durability { Volatile, TransientLocal };
+
+fdds::DataWriterQos writer_qos(Durability durability, int depth, bool liveliness = false) {
+  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = durability == Durability::TransientLocal
+                            ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
+                            : fdds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = depth;
+  q.reliable_writer_qos().times.heartbeatPeriod = kHeartbeat;
+  if (liveliness) {
+    q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    q.liveliness().lease_duration = kLivelinessLease;
+    q.liveliness().announcement_period = kLivelinessAnnouncement;
+  }
+  return q;
+}
+
+fdds::DataReaderQos reader_qos(Durability durability, int depth, bool liveliness = false) {
+  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = durability == Durability::TransientLocal
+                            ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS
+                            : fdds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = depth;
+  if (liveliness) {
+    q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    q.liveliness().lease_duration = kLivelinessLease;
+  }
+  return q;
+}
+
+// Takes every valid sample from a reader and hands each to `f`.
+template <class Msg, class F>
+void take_all(fdds::DataReader* reader, F&& f) {
+  Msg sample;
+  fdds::SampleInfo info;
+  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK)
+    if (info.valid_data) f(sample, info);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- server side
+
+struct DdsServerBus::Impl : fdds::DataReaderListener {
+  Node node;
+  fdds::DataWriter* description_writer = nullptr;
+  fdds::DataWriter* state_writer = nullptr;
+  fdds::DataWriter* event_writer = nullptr;
+  fdds::DataReader* contribution_reader = nullptr;
+  fdds::DataReader* status_reader = nullptr;
+  fdds::DataReader* control_reader = nullptr;
+
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::deque<ServerInput> inbox;
+  // Liveliness arrives per writer; map status writers to agents, and remember the writer of
+  // each agent's current incarnation so that the loss of an old one is not taken as its death.
+  std::map<Key, AgentStatusData> status_by_writer;
+  std::map<std::string, Key> writer_by_agent;
+
+  explicit Impl(const DdsOptions& o) : node(o) {
+    description_writer = node.writer(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
+                                     writer_qos(Durability::TransientLocal, 1));
+    state_writer = node.writer(node.topic<msg::SceneStatePubSubType>(kStateTopic),
+                               writer_qos(Durability::TransientLocal, 1));
+    event_writer = node.writer(node.topic<msg::EventPubSubType>(kEventTopic),
+                               writer_qos(Durability::Volatile, 256));
+    contribution_reader =
+        node.reader(node.topic<msg::ContributionPubSubType>(kContributionTopic),
+                    reader_qos(Durability::TransientLocal, 4), this);
+    status_reader = node.reader(node.topic<msg::AgentStatusPubSubType>(kStatusTopic),
+                                reader_qos(Durability::TransientLocal, 4, true), this);
+    control_reader = node.reader(node.topic<msg::ControlPubSubType>(kControlTopic),
+                                 reader_qos(Durability::Volatile, 64), this);
+  }
+
+  void push(ServerInput in) {
+    {
+      std::lock_guard lock(mutex);
+      inbox.push_back(std::move(in));
+    }
+    cv.notify_one();
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    if (reader == contribution_reader) {
+      take_all<msg::Contribution>(reader, [&](const msg::Contribution& m, const fdds::SampleInfo&) {
+        push(from_msg(m));
+      });
+    } else if (reader == status_reader) {
+      take_all<msg::AgentStatus>(reader, [&](const msg::AgentStatus& m, const fdds::SampleInfo& info) {
+        AgentStatusData st = from_msg(m);
+        const Key k = key_of(info.publication_handle);
+        {
+          std::lock_guard lock(mutex);
+          status_by_writer[k] = st;
+          writer_by_agent[st.agent_id] = k;
+        }
+        push(AgentSeen{std::move(st)});
+      });
+    } else if (reader == control_reader) {
+      take_all<msg::Control>(reader, [&](const msg::Control& m, const fdds::SampleInfo&) {
+        push(from_msg(m));
+      });
+    }
+  }
+
+  // The agent whose current status writer is `h`, if any.
+  std::optional<AgentStatusData> current_agent(const fdds::InstanceHandle_t& h) {
+    std::lock_guard lock(mutex);
+    const auto it = status_by_writer.find(key_of(h));
+    if (it == status_by_writer.end()) return std::nullopt;
+    const auto cur = writer_by_agent.find(it->second.agent_id);
+    if (cur == writer_by_agent.end() || cur->second != it->first) return std::nullopt;
+    return it->second;
+  }
+
+  void on_liveliness_changed(fdds::DataReader* reader,
+                             const fdds::LivelinessChangedStatus& status) override {
+    if (reader != status_reader) return;
+    const auto agent = current_agent(status.last_publication_handle);
+    if (!agent) return;
+    if (status.not_alive_count_change > 0)
+      push(AgentGone{agent->agent_id, "liveliness lost (no sign of life for 1 s)"});
+    else if (status.alive_count_change > 0)
+      push(AgentSeen{*agent});  // back after a partition
+  }
+
+  void on_subscription_matched(fdds::DataReader* reader,
+                               const fdds::SubscriptionMatchedStatus& status) override {
+    if (reader != status_reader || status.current_count_change >= 0) return;
+    if (const auto agent = current_agent(status.last_publication_handle))
+      push(AgentGone{agent->agent_id, "left the bus"});
+  }
+};
+
+DdsServerBus::DdsServerBus(const DdsOptions& options) : impl_(std::make_unique<Impl>(options)) {}
+DdsServerBus::~DdsServerBus() = default;
+
+void DdsServerBus::publish_description(const SessionDescription& d) {
+  auto m = to_msg(d);
+  impl_->description_writer->write(&m);
+}
+
+void DdsServerBus::publish_state(const StateData& s) {
+  auto m = to_msg(s);
+  impl_->state_writer->write(&m);
+}
+
+void DdsServerBus::publish_event(const EventData& e) {
+  auto m = to_msg(e);
+  impl_->event_writer->write(&m);
+}
+
+void DdsServerBus::receive(std::vector<ServerInput>& out, Clock::time_point deadline) {
+  std::unique_lock lock(impl_->mutex);
+  impl_->cv.wait_until(lock, deadline, [&] { return !impl_->inbox.empty(); });
+  while (!impl_->inbox.empty()) {
+    out.push_back(std::move(impl_->inbox.front()));
+    impl_->inbox.pop_front();
+  }
+}
+
+// ---------------------------------------------------------------- agent side
+
+struct DdsAgentBus::Impl : fdds::DataReaderListener {
+  Node node;
+  fdds::DataWriter* contribution_writer = nullptr;
+  fdds::DataWriter* status_writer = nullptr;
+  fdds::DataReader* description_reader = nullptr;
+  fdds::DataReader* state_reader = nullptr;
+
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::optional<SessionDescription> description;
+  std::optional<StateData> state;
+
+  Impl(const DdsOptions& o) : node(o) {
+    contribution_writer =
+        node.writer(node.topic<msg::ContributionPubSubType>(kContributionTopic),
+                    writer_qos(Durability::TransientLocal, 1));
+    status_writer = node.writer(node.topic<msg::AgentStatusPubSubType>(kStatusTopic),
+                                writer_qos(Durability::TransientLocal, 1, true));
+    description_reader =
+        node.reader(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
+                    reader_qos(Durability::TransientLocal, 1), this);
+    state_reader = node.reader(node.topic<msg::SceneStatePubSubType>(kStateTopic),
+                               reader_qos(Durability::TransientLocal, 1), this);
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    if (reader == description_reader) {
+      take_all<msg::SceneDescription>(reader, [&](const msg::SceneDescription& m,
+                                                  const fdds::SampleInfo&) {
+        auto d = from_msg(m);
+        std::lock_guard lock(mutex);
+        description = std::move(d);
+      });
+    } else if (reader == state_reader) {
+      take_all<msg::SceneState>(reader, [&](const msg::SceneState& m, const fdds::SampleInfo&) {
+        auto s = from_msg(m);
+        std::lock_guard lock(mutex);
+        state = std::move(s);
+      });
+    }
+    cv.notify_all();
+  }
+};
+
+DdsAgentBus::DdsAgentBus(const DdsOptions& options, const std::string& agent_id) {
+  DdsOptions o = options;
+  o.participant_name = "dmu-agent " + agent_id;
+  impl_ = std::make_unique<Impl>(o);
+}
+DdsAgentBus::~DdsAgentBus() = default;
+
+void DdsAgentBus::announce(const AgentStatusData& s) {
+  auto m = to_msg(s);
+  impl_->status_writer->write(&m);
+}
+
+void DdsAgentBus::publish(const Contribution& c) {
+  auto m = to_msg(c);
+  impl_->contribution_writer->write(&m);
+}
+
+std::optional<SessionDescription> DdsAgentBus::description(Clock::time_point deadline) {
+  std::unique_lock lock(impl_->mutex);
+  impl_->cv.wait_until(lock, deadline, [&] { return impl_->description.has_value(); });
+  return impl_->description;
+}
+
+std::optional<StateData> DdsAgentBus::next_state(const std::optional<StateData>& after,
+                                                 Clock::time_point deadline) {
+  std::unique_lock lock(impl_->mutex);
+  auto newer = [&] {
+    const auto& s = impl_->state;
+    return s && (!after || s->session_id != after->session_id || s->tick > after->tick);
+  };
+  if (!impl_->cv.wait_until(lock, deadline, newer)) return std::nullopt;
+  return impl_->state;
+}
+
+// ---------------------------------------------------------------- control client
+
+struct DdsControlClient::Impl {
+  Node node;
+  fdds::DataWriter* writer;
+  explicit Impl(const DdsOptions& o)
+      : node(o),
+        writer(node.writer(node.topic<msg::ControlPubSubType>(kControlTopic),
+                           writer_qos(Durability::Volatile, 64))) {}
+};
+
+DdsControlClient::DdsControlClient(const DdsOptions& options)
+    : impl_(std::make_unique<Impl>(options)) {}
+DdsControlClient::~DdsControlClient() = default;
+
+bool DdsControlClient::send(const ControlData& c, Clock::duration match_timeout) {
+  const auto deadline = Clock::now() + match_timeout;
+  fdds::PublicationMatchedStatus st;
+  while (impl_->writer->get_publication_matched_status(st) == ReturnCode_t::RETCODE_OK &&
+         st.current_count == 0) {
+    if (Clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  auto m = to_msg(c);
+  if (!impl_->writer->write(&m)) return false;
+  return impl_->writer->wait_for_acknowledgments(Duration_t{2, 0}) == ReturnCode_t::RETCODE_OK;
+}
+
+}  // namespace dmu::dds

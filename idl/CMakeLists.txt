@@ -1,0 +1,1 @@
+dmu_idl_library(dmu_msg dmu::msg IDL dmu.idl)
