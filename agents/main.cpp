@@ -27,15 +27,15 @@ int main(int argc, char** argv) {
   std::string kind;
   std::string id;
   int domain = -1;
-  std::string transport = "default";
+  std::string transport = "udp";
   bool linger = false;
   bool quiet = false;
   app.add_option("kind", kind, "agent kind")->required()->check(CLI::IsMember(dmu::agent_kinds()));
   app.add_option("--id", id, "agent id, as in the scenario (default: the kind)");
   app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
-  app.add_option("--transport", transport, "DDS transport: default, shm, udp")
-      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  app.add_option("--transport", transport, "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
+      ->check(CLI::IsMember({"udp", "shm", "builtin"}));
   app.add_flag("--linger", linger, "stay for the next session instead of exiting when one ends");
   app.add_flag("-q,--quiet", quiet, "print errors only");
   CLI11_PARSE(app, argc, argv);

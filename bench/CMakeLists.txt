@@ -1,0 +1,7 @@
+# Benchmarks. Built when DMU_BUILD_BENCH is ON (the default); run them with bench/run.
+
+# Bare Fast DDS ping-pong in the blackboard's lockstep shape: the reference the blackboard's
+# ticks/s are compared with. Depends on Fast DDS only (its own IDL), not on dmu::core/dmu::dds.
+dmu_idl_library(dmu_bench_pingpong dmu::bench_pingpong IDL baseline/pingpong.idl)
+add_executable(dmu-bench-baseline baseline/main.cpp)
+target_link_libraries(dmu-bench-baseline PRIVATE dmu::bench_pingpong Threads::Threads dmu::warnings)

@@ -46,18 +46,19 @@ int main(int argc, char** argv) {
       "reaching the goal, 4 no agent joined, 5 stopped by request."};
   std::string scenario_file;
   int domain = -1;
-  std::string transport = "default";
+  std::string transport = "udp";
   std::string results;
   std::string session_id;
   std::string mode;
   bool print_agents = false;
   bool check_only = false;
   bool quiet = false;
+  double progress = 1.0;
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
   app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
-  app.add_option("--transport", transport, "DDS transport: default (shared memory + UDP), shm, udp")
-      ->check(CLI::IsMember({"default", "shm", "udp"}));
+  app.add_option("--transport", transport, "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
+      ->check(CLI::IsMember({"udp", "shm", "builtin"}));
   app.add_option("--results", results,
                  "results folder (default: results/<scenario>-<date>-<session>)");
   app.add_option("--session-id", session_id, "session id (default: random)");
@@ -67,6 +68,8 @@ int main(int argc, char** argv) {
                "print 'KIND ID' for each agent of the scenario and exit (for launch scripts)");
   app.add_flag("--check", check_only, "validate the scenario and exit");
   app.add_flag("-q,--quiet", quiet, "print only the summary");
+  app.add_option("--progress", progress, "seconds between progress lines")
+      ->check(CLI::Range(0.01, 3600.0));
   CLI11_PARSE(app, argc, argv);
 
   dmu::Scenario scenario;
@@ -103,6 +106,7 @@ int main(int argc, char** argv) {
     so.session_id = session_id;
     so.results_dir = results;
     so.log = quiet ? nullptr : &std::cout;
+    so.progress_interval = progress;
     dmu::Session session(scenario, bus, so);
     const dmu::SessionResult result = session.run(g_stop);
     dmu::print_summary(std::cout, scenario, result, session_id, results);

@@ -1,0 +1,20 @@
+include(GoogleTest)
+
+add_executable(dmu_unit_tests
+  unit/test_blackboard.cpp
+  unit/test_scenario.cpp
+  unit/test_agents.cpp
+  unit/test_session.cpp)
+target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
+gtest_discover_tests(dmu_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
+
+# Integration: real dmu-blackboard and dmu-agent processes over Fast DDS, one domain per test.
+add_executable(dmu_integration_tests integration/test_processes.cpp)
+target_link_libraries(dmu_integration_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
+target_include_directories(dmu_integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(dmu_integration_tests PRIVATE
+  DMU_BLACKBOARD_EXE="$<TARGET_FILE:dmu-blackboard>"
+  DMU_AGENT_EXE="$<TARGET_FILE:dmu-agent>"
+  DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
+add_dependencies(dmu_integration_tests dmu-blackboard dmu-agent)
+gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT 180)

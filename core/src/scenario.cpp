@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -80,6 +81,15 @@ class Parser {
     return s;
   }
 
+  // Names end up in file names, CSV headers and log lines: keep them plain.
+  std::string identifier(const YAML::Node& n, const std::string& what) const {
+    auto s = text(n, what);
+    for (char ch : s)
+      if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
+        fail(n, what + " '" + s + "' may hold only letters, digits, '_', '-' and '.'");
+    return s;
+  }
+
   bool flag(const YAML::Node& n, const std::string& what) const {
     try {
       return n.as<bool>();
@@ -103,7 +113,7 @@ class Parser {
               "the scenario");
     Scenario s;
     s.source = source_;
-    s.name = text(require(root, "name", "the scenario"), "name");
+    s.name = identifier(require(root, "name", "the scenario"), "name");
 
     if (root["angle_unit"]) {
       const auto unit = text(root["angle_unit"], "angle_unit");
@@ -148,7 +158,7 @@ class Parser {
       for (const auto& t : targets) {
         only_keys(t, {"name", "position"}, "a target");
         Target target;
-        target.name = text(require(t, "name", "a target"), "target name");
+        target.name = identifier(require(t, "name", "a target"), "target name");
         if (s.model.target_index(target.name)) fail(t, "two targets named '" + target.name + "'");
         const auto p = require(t, "position", "target '" + target.name + "'");
         if (!p.IsSequence() || p.size() < 2 || p.size() > 3)
@@ -181,7 +191,7 @@ class Parser {
     for (const auto& a : agents) {
       only_keys(a, {"id", "kind", "actor", "dofs", "rate", "paused", "params"}, "an agent");
       AgentSpec spec;
-      spec.id = text(require(a, "id", "an agent"), "agent id");
+      spec.id = identifier(require(a, "id", "an agent"), "agent id");
       if (!ids.insert(spec.id).second) fail(a, "two agents have the id '" + spec.id + "'");
       spec.kind = text(require(a, "kind", "agent '" + spec.id + "'"), "agent kind");
       spec.actor = text(require(a, "actor", "agent '" + spec.id + "'"), "agent actor");
@@ -219,14 +229,14 @@ class Parser {
   void parse_actor(const YAML::Node& a, Scenario& s) const {
     only_keys(a, {"name", "dofs", "start"}, "an actor");
     Actor actor;
-    actor.name = text(require(a, "name", "an actor"), "actor name");
+    actor.name = identifier(require(a, "name", "an actor"), "actor name");
     if (s.model.actor_index(actor.name)) fail(a, "two actors named '" + actor.name + "'");
     const auto dofs = require(a, "dofs", "actor '" + actor.name + "'");
     if (!dofs.IsSequence() || dofs.size() == 0) fail(dofs, "dofs must be a non-empty list");
     for (const auto& d : dofs) {
       only_keys(d, {"name", "type", "lower", "upper", "continuous"}, "a DOF");
       Dof dof;
-      dof.name = text(require(d, "name", "a DOF"), "DOF name");
+      dof.name = identifier(require(d, "name", "a DOF"), "DOF name");
       if (actor.dof_index(dof.name)) fail(d, "two DOFs named '" + dof.name + "'");
       const auto type = text(require(d, "type", "DOF '" + dof.name + "'"), "DOF type");
       if (type == "translational")

@@ -31,10 +31,10 @@ namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::Duration_t;
 
 Transport parse_transport(const std::string& text) {
-  if (text == "default") return Transport::Default;
-  if (text == "shm") return Transport::SharedMemory;
   if (text == "udp") return Transport::Udp;
-  throw std::invalid_argument("transport must be default, shm or udp, not '" + text + "'");
+  if (text == "shm") return Transport::SharedMemory;
+  if (text == "builtin") return Transport::Builtin;
+  throw std::invalid_argument("transport must be udp, shm or builtin, not '" + text + "'");
 }
 
 int default_domain(int fallback) {
@@ -59,8 +59,12 @@ constexpr const char* kControlTopic = "dmu/control";
 constexpr const char* kEventTopic = "dmu/events";
 
 // A dead process must be noticed in about a second (Fast DDS defaults: 20 s).
+// The agent-status writer uses MANUAL_BY_TOPIC liveliness, asserted by a thread of the agent's
+// bus: with AUTOMATIC, Fast DDS 2.9.1 lets any live writer of another participant keep every
+// AUTOMATIC writer "alive" (upstream issue 4373, fixed after 2.9), so a killed agent was only
+// noticed when its participant lease ran out.
 const Duration_t kLivelinessLease{1, 0};
-const Duration_t kLivelinessAnnouncement{0, 250'000'000};
+constexpr auto kLivelinessAssertPeriod = std::chrono::milliseconds(200);
 const Duration_t kParticipantLease{3, 0};
 const Duration_t kParticipantAnnouncement{0, 500'000'000};
 // A lost packet on a reliable topic costs one heartbeat period (default 3 s).
@@ -82,7 +86,7 @@ class Node {
     auto& disc = qos.wire_protocol().builtin.discovery_config;
     disc.leaseDuration = kParticipantLease;
     disc.leaseDuration_announcementperiod = kParticipantAnnouncement;
-    if (o.transport != Transport::Default) {
+    if (o.transport != Transport::Builtin) {
       qos.transport().use_builtin_transports = false;
       if (o.transport == Transport::SharedMemory) {
         qos.transport().user_transports.push_back(
@@ -102,10 +106,15 @@ class Node {
     if (!publisher_ || !subscriber_) throw std::runtime_error("cannot create DDS publisher");
   }
 
-  ~Node() {
+  ~Node() { close(); }
+
+  // Deletes every entity. Owners that are also listeners call it first in their destructor,
+  // so that no callback runs on members already destroyed.
+  void close() {
     if (participant_) {
       participant_->delete_contained_entities();
       fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+      participant_ = nullptr;
     }
   }
 
@@ -151,9 +160,8 @@ fdds::DataWriterQos writer_qos(Durability durability, int depth, bool liveliness
   q.history().depth = depth;
   q.reliable_writer_qos().times.heartbeatPeriod = kHeartbeat;
   if (liveliness) {
-    q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
     q.liveliness().lease_duration = kLivelinessLease;
-    q.liveliness().announcement_period = kLivelinessAnnouncement;
   }
   return q;
 }
@@ -167,7 +175,7 @@ fdds::DataReaderQos reader_qos(Durability durability, int depth, bool liveliness
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
   if (liveliness) {
-    q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
     q.liveliness().lease_duration = kLivelinessLease;
   }
   return q;
@@ -202,6 +210,15 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
   // each agent's current incarnation so that the loss of an old one is not taken as its death.
   std::map<Key, AgentStatusData> status_by_writer;
   std::map<std::string, Key> writer_by_agent;
+
+  ~Impl() override {
+    // Let the last state (running = false) and events reach the agents before leaving, so
+    // that they stop with the session instead of waiting for a blackboard.
+    const Duration_t grace{1, 0};
+    state_writer->wait_for_acknowledgments(grace);
+    event_writer->wait_for_acknowledgments(grace);
+    node.close();
+  }
 
   explicit Impl(const DdsOptions& o) : node(o) {
     description_writer = node.writer(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
@@ -319,6 +336,18 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
   std::condition_variable cv;
   std::optional<SessionDescription> description;
   std::optional<StateData> state;
+  bool closing = false;
+  std::thread heartbeat;
+
+  ~Impl() override {
+    {
+      std::lock_guard lock(mutex);
+      closing = true;
+    }
+    cv.notify_all();
+    if (heartbeat.joinable()) heartbeat.join();
+    node.close();
+  }
 
   Impl(const DdsOptions& o) : node(o) {
     contribution_writer =
@@ -331,6 +360,14 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
                     reader_qos(Durability::TransientLocal, 1), this);
     state_reader = node.reader(node.topic<msg::SceneStatePubSubType>(kStateTopic),
                                reader_qos(Durability::TransientLocal, 1), this);
+    heartbeat = std::thread([this] {
+      std::unique_lock lock(mutex);
+      while (!cv.wait_for(lock, kLivelinessAssertPeriod, [this] { return closing; })) {
+        lock.unlock();
+        status_writer->assert_liveliness();
+        lock.lock();
+      }
+    });
   }
 
   void on_data_available(fdds::DataReader* reader) override {

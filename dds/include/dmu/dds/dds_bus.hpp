@@ -10,15 +10,19 @@
 
 namespace dmu::dds {
 
-enum class Transport { Default, SharedMemory, Udp };
+// Udp is the default: with shared memory, Fast DDS 2.9.1 keeps writing to the segment of a
+// SIGKILLed process after a restarted one reopens its port, so the restarted process never
+// hears from the others (upstream PR 4728, not in 2.9.1). Shm and Builtin (shared memory +
+// UDP, Fast DDS's default) are there for runs without faults; see docs/architecture.md.
+enum class Transport { Udp, SharedMemory, Builtin };
 
 struct DdsOptions {
   int domain = 0;
-  Transport transport = Transport::Default;
+  Transport transport = Transport::Udp;
   std::string participant_name = "dmu";
 };
 
-// Parses "default", "shm" or "udp"; throws std::invalid_argument otherwise.
+// Parses "udp", "shm" or "builtin"; throws std::invalid_argument otherwise.
 Transport parse_transport(const std::string& text);
 
 // Domain from the DMU_DOMAIN environment variable, else `fallback`.

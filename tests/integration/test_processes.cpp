@@ -1,0 +1,152 @@
+// Real processes over Fast DDS: dmu-blackboard and dmu-agent executables, each test on a DDS
+// domain of its own.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "process.hpp"
+
+namespace dmu::test {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+class Processes : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    name_ = std::string(info->test_suite_name()) + "." + info->name();
+    domain_ = unique_domain(name_);
+    dir_ = fs::temp_directory_path() / ("dmu-test-" + std::string(info->name()) + "-" +
+                                        std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+    else std::cerr << "test files kept in " << dir_ << "\n";
+  }
+
+  std::unique_ptr<Process> blackboard(const std::string& results, std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv = {DMU_BLACKBOARD_EXE, "--domain", std::to_string(domain_),
+                                     "--results", (dir_ / results).string(), "--progress", "0.1"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(argv, dir_ / (results + ".out"));
+  }
+
+  std::unique_ptr<Process> agent(const std::string& kind, const std::string& id) {
+    return std::make_unique<Process>(
+        std::vector<std::string>{DMU_AGENT_EXE, kind, "--id", id, "--domain", std::to_string(domain_)},
+        dir_ / (id + "-" + std::to_string(++agent_runs_) + ".out"));
+  }
+
+  std::string name_;
+  int domain_ = 0;
+  fs::path dir_;
+  int agent_runs_ = 0;
+};
+
+// The built-in scenario: a planar mobile, an attraction agent and a drift agent in three processes.
+TEST_F(Processes, PlanarMobileReachesItsTarget) {
+  auto a = agent("attraction", "attraction");
+  auto d = agent("constant", "drift");
+  auto bb = blackboard("run");
+  const auto code = bb->wait_exit(60s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  const std::string out = bb->output();
+  EXPECT_NE(out.find("result:  target reached"), std::string::npos) << out;
+  const std::string summary = read_file(dir_ / "run" / "summary.yaml");
+  EXPECT_NE(summary.find("result: \"target reached\""), std::string::npos) << summary;
+  // Both agents contributed, over DDS, from their own processes; they leave on their own.
+  EXPECT_NE(out.find("joined from"), std::string::npos);
+  const std::string traj = read_file(dir_ / "run" / "trajectory.csv");
+  EXPECT_NE(traj.find("attraction;drift"), std::string::npos);
+  EXPECT_TRUE(a->wait_exit(10s));
+  EXPECT_TRUE(d->wait_exit(10s));
+}
+
+TEST_F(Processes, TwoLockstepRunsGiveByteIdenticalTrajectories) {
+  std::string first;
+  for (int run = 0; run < 2; ++run) {
+    const std::string name = "run" + std::to_string(run);
+    auto a = agent("attraction", "attraction");
+    auto d = agent("constant", "drift");
+    // Different session ids: the trajectory must not depend on them either.
+    const std::string session = run == 0 ? "first" : "second";
+    auto bb = blackboard(name, {"--session-id", session});
+    const auto code = bb->wait_exit(60s);
+    ASSERT_TRUE(code && *code == 0) << bb->output();
+    const std::string traj = read_file(dir_ / name / "trajectory.csv");
+    ASSERT_GT(traj.size(), 1000u);
+    if (run == 0) first = traj;
+    else EXPECT_TRUE(traj == first) << "trajectories differ between two lockstep runs";
+    a->wait_exit(10s);
+    d->wait_exit(10s);
+  }
+}
+
+// SIGKILL of an agent mid-run: the server notices within about 1.5 s, goes on with the other
+// agent, takes the restarted agent back, and the session still reaches its target.
+TEST_F(Processes, KilledAgentIsNoticedAndTheSessionFinishes) {
+  const std::string scenario = std::string(DMU_TEST_SCENARIOS) + "/long-walk.yaml";
+  auto a = agent("attraction", "pull-a");
+  auto b = agent("attraction", "pull-b");
+  auto bb = blackboard("run", {scenario});
+  ASSERT_TRUE(bb->wait_output("session started", 30s)) << bb->output();
+  ASSERT_TRUE(bb->wait_output("ticks/s)", 30s)) << bb->output();  // ticking for real
+
+  b->kill(SIGKILL);
+  const auto killed = std::chrono::steady_clock::now();
+  ASSERT_TRUE(bb->wait_output("agent 'pull-b' lost", 10s)) << bb->output();
+  const double detect = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  std::cout << "SIGKILL of pull-b noticed after " << detect << " s\n";
+  EXPECT_LT(detect, 1.5) << "liveliness should notice a dead agent in about a second";
+  EXPECT_TRUE(bb->running()) << bb->output();
+
+  auto b2 = agent("attraction", "pull-b");  // the restarted agent rejoins
+  ASSERT_TRUE(bb->wait_output("agent 'pull-b' (attraction) joined", 20s, 2)) << bb->output();
+
+  const auto code = bb->wait_exit(120s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  const std::string summary = read_file(dir_ / "run" / "summary.yaml");
+  EXPECT_NE(summary.find("id: pull-b, kind: attraction, rate: 2"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("joins: 2, losses: 1"), std::string::npos) << summary;
+  // After the loss, ticks went on with pull-a alone, and pull-b came back later.
+  const std::string traj = read_file(dir_ / "run" / "trajectory.csv");
+  const auto lone = traj.find(",pull-a\n");
+  ASSERT_NE(lone, std::string::npos);
+  EXPECT_NE(traj.find("pull-a;pull-b", lone), std::string::npos) << "pull-b never contributed again";
+}
+
+TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {
+  std::ofstream(dir_ / "bad.yaml") << "name: x\ndelta_pos: -1\n";
+  Process bad({DMU_BLACKBOARD_EXE, (dir_ / "bad.yaml").string()}, dir_ / "bad.out");
+  const auto code = bad.wait_exit(20s);
+  ASSERT_TRUE(code);
+  EXPECT_EQ(*code, 1);
+  EXPECT_NE(bad.output().find("bad.yaml:2:"), std::string::npos) << bad.output();
+  EXPECT_NE(bad.output().find("delta_pos must be > 0"), std::string::npos) << bad.output();
+
+  for (const char* exe : {DMU_BLACKBOARD_EXE, DMU_AGENT_EXE}) {
+    Process help({exe, "--help"}, dir_ / "help.out");
+    ASSERT_EQ(help.wait_exit(20s), 0);
+    EXPECT_NE(help.output().find("Usage"), std::string::npos) << help.output();
+  }
+  // An agent whose id is not in the scenario says so and exits with 2.
+  auto stray = agent("attraction", "stray");
+  auto bb = blackboard("run", {"--mode", "realtime"});
+  const auto stray_code = stray->wait_exit(30s);
+  ASSERT_TRUE(stray_code);
+  EXPECT_EQ(*stray_code, 2);
+  EXPECT_NE(stray->output().find("has no agent with id 'stray'"), std::string::npos) << stray->output();
+  bb->kill(SIGTERM);
+  EXPECT_EQ(bb->wait_exit(20s), 5) << bb->output();  // stopped by request, results written
+  EXPECT_TRUE(fs::exists(dir_ / "run" / "summary.yaml"));
+}
+
+}  // namespace
+}  // namespace dmu::test

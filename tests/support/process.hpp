@@ -1,0 +1,120 @@
+#pragma once
+// Starting real processes in integration tests: fork/exec with output to a file, signals,
+// bounded waits. Every wait has a deadline so that a broken build fails, never hangs.
+
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace dmu::test {
+
+class Process {
+ public:
+  Process(std::vector<std::string> argv, const std::filesystem::path& output,
+          std::vector<std::string> env = {})
+      : output_(output) {
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      FILE* f = std::fopen(output.c_str(), "w");
+      if (f) {
+        dup2(fileno(f), 1);
+        dup2(fileno(f), 2);
+      }
+      for (const auto& e : env) putenv(const_cast<char*>(e.c_str()));
+      std::vector<char*> args;
+      for (auto& a : argv) args.push_back(a.data());
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      std::_Exit(127);
+    }
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+  ~Process() {
+    if (running()) {
+      kill(SIGKILL);
+      wait_exit(std::chrono::seconds(5));
+    }
+  }
+
+  pid_t pid() const { return pid_; }
+  void kill(int sig) const { ::kill(pid_, sig); }
+
+  bool running() {
+    if (exit_code_) return false;
+    int status = 0;
+    const pid_t r = waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) {
+      exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      return false;
+    }
+    return r == 0;
+  }
+
+  // The exit code (128 + signal when killed), or nullopt if still running at the deadline.
+  std::optional<int> wait_exit(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (running()) {
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return exit_code_;
+  }
+
+  std::string output() const {
+    std::ifstream in(output_);
+    std::ostringstream os;
+    os << in.rdbuf();
+    return os.str();
+  }
+
+  // Waits until the output contains `text` (at least `count` times).
+  bool wait_output(const std::string& text, std::chrono::milliseconds timeout, int count = 1) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (occurrences(output(), text) >= count) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  }
+
+  static int occurrences(const std::string& hay, const std::string& needle) {
+    int n = 0;
+    for (auto pos = hay.find(needle); pos != std::string::npos; pos = hay.find(needle, pos + 1))
+      ++n;
+    return n;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  std::filesystem::path output_;
+  std::optional<int> exit_code_;
+};
+
+inline std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+// A DDS domain of its own for each test, so that tests running in parallel never meet.
+inline int unique_domain(const std::string& test_name) {
+  const std::size_t h = std::hash<std::string>{}(test_name + std::to_string(getpid()));
+  return 20 + static_cast<int>(h % 200);
+}
+
+}  // namespace dmu::test

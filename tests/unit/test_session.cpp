@@ -1,0 +1,155 @@
+// The real session loop and agent runtime on threads over the in-process bus: arbitration,
+// lockstep, liveness and control without DDS.
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "dmu/core/agent_runtime.hpp"
+#include "dmu/core/inprocess_bus.hpp"
+#include "dmu/core/session.hpp"
+
+namespace dmu {
+namespace {
+
+struct AgentThread {
+  InProcessBus::Agent bus;
+  std::atomic<bool> stop{false};
+  int code = -1;
+  std::thread thread;
+  AgentThread(InProcessBus& b, std::string id, std::string kind) : bus(b) {
+    thread = std::thread([this, id, kind] {
+      AgentOptions o;
+      o.id = id;
+      o.kind = kind;
+      o.host = "test";
+      code = run_agent(bus, o, stop);
+    });
+  }
+  void join() {
+    if (thread.joinable()) thread.join();
+  }
+  ~AgentThread() {
+    stop = true;
+    join();
+  }
+};
+
+SessionOptions options(const std::string& id) {
+  SessionOptions o;
+  o.session_id = id;
+  return o;
+}
+
+TEST(Session, PlanarMobileReachesItsTargetInProcess) {
+  InProcessBus bus;
+  InProcessBus::Server server(bus);
+  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  Session session(s, server, options("inproc"));
+  AgentThread a(bus, "attraction", "attraction");
+  AgentThread d(bus, "drift", "constant");
+  std::atomic<bool> stop{false};
+  const SessionResult r = session.run(stop);
+  EXPECT_EQ(r.reason, StopReason::TargetReached);
+  ASSERT_TRUE(r.goal_distance);
+  EXPECT_LE(*r.goal_distance, s.goal->tolerance);
+  EXPECT_EQ(r.agents.size(), 2u);
+  for (const auto& ag : r.agents) EXPECT_GT(ag.contributions, 0u) << ag.id;
+  // The drift agent (rate 3) acts on a third of the ticks.
+  EXPECT_NEAR(static_cast<double>(r.agents[1].contributions), r.ticks / 3.0, 1.0);
+  EXPECT_EQ(r.refusals, (std::array<std::uint64_t, kRefusalCount>{}));
+  a.join();  // agents leave on their own when the session stops
+  d.join();
+  EXPECT_EQ(a.code, 0);
+  EXPECT_EQ(d.code, 0);
+}
+
+// An agent that never answers: lockstep waits for its timeout, reports it late, goes on.
+TEST(Session, LockstepDoesNotHangOnASilentAgent) {
+  InProcessBus bus;
+  InProcessBus::Server server(bus);
+  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  s.timing.agent_timeout = 0.05;
+  s.stop.max_ticks = 3;
+  Session session(s, server, options("silent"));
+  bus.inject(AgentSeen{AgentStatusData{"drift", "constant", "h", 1, AgentHealth::Working, ""}});
+  bus.inject(AgentSeen{AgentStatusData{"attraction", "attraction", "h", 2, AgentHealth::Working, ""}});
+  std::atomic<bool> stop{false};
+  const auto t0 = Clock::now();
+  const SessionResult r = session.run(stop);
+  EXPECT_EQ(r.reason, StopReason::MaxTicks);
+  EXPECT_EQ(r.ticks, 3u);
+  EXPECT_EQ(r.agents[0].late, 3u);  // attraction: due every tick
+  EXPECT_EQ(r.agents[1].late, 1u);  // drift: due at tick 0 only
+  EXPECT_LT(Clock::now() - t0, std::chrono::seconds(5));
+}
+
+// A lost agent is taken out of the schedule at once; lockstep goes on with the others.
+TEST(Session, LostAgentLeavesTheScheduleAndRejoins) {
+  InProcessBus bus;
+  InProcessBus::Server server(bus);
+  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  s.timing.agent_timeout = 30;  // a hang would show as a test timeout
+  s.timing.startup_timeout = 0.5;
+  s.goal.reset();
+  s.stop.max_ticks = 400;
+  s.stop.stall_ticks = 1000;
+  Session session(s, server, options("lost"));
+  auto a = std::make_unique<AgentThread>(bus, "attraction", "attraction");
+  bus.inject(AgentSeen{AgentStatusData{"drift", "constant", "h", 1, AgentHealth::Working, ""}});
+  // The drift "agent" dies before ever answering; liveliness tracking reports it.
+  bus.inject(AgentGone{"drift", "liveliness lost"});
+  std::atomic<bool> stop{false};
+  const SessionResult r = session.run(stop);
+  EXPECT_EQ(r.reason, StopReason::MaxTicks);
+  EXPECT_EQ(r.agents[1].losses, 1u);
+  EXPECT_EQ(r.agents[1].late, 0u);
+  EXPECT_GT(r.agents[0].contributions, 0u);
+}
+
+TEST(Session, ControlPausesAndChangesRatesFromTheNextTick) {
+  InProcessBus bus;
+  InProcessBus::Server server(bus);
+  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  s.goal.reset();
+  s.stop.max_ticks = 30;
+  s.stop.stall_ticks = 1000;
+  Session session(s, server, options("ctl"));
+  AgentThread a(bus, "attraction", "attraction");
+  AgentThread d(bus, "drift", "constant");
+  ControlData pause{"test", 1, ControlCommand::PauseAgent, "drift", 0, 0, 0};
+  ControlData rate{"test", 2, ControlCommand::SetRate, "attraction", 2, 0, 0};
+  ControlData bad{"test", 3, ControlCommand::SetRate, "attraction", 0, 0, 0};
+  ControlData ghost{"test", 4, ControlCommand::PauseAgent, "ghost", 0, 0, 0};
+  bus.inject(pause);
+  bus.inject(rate);
+  bus.inject(bad);
+  bus.inject(ghost);
+  std::atomic<bool> stop{false};
+  const SessionResult r = session.run(stop);
+  EXPECT_EQ(r.agents[1].contributions, 0u);  // paused before tick 0
+  EXPECT_EQ(r.agents[0].contributions, 15u);  // rate 2 over 30 ticks
+  EXPECT_EQ(r.agents[0].rate, 2u);
+  int refused = 0;
+  for (const auto& e : bus.events()) refused += e.kind == EventKind::ControlRefused;
+  EXPECT_EQ(refused, 2);
+}
+
+TEST(Session, StallIsReportedAsLocalMinimum) {
+  InProcessBus bus;
+  InProcessBus::Server server(bus);
+  // Only the drift agent: it pushes away from the goal, the distance never improves.
+  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  s.agents.erase(s.agents.begin());
+  s.stop.stall_ticks = 20;
+  Session session(s, server, options("stall"));
+  AgentThread d(bus, "drift", "constant");
+  std::atomic<bool> stop{false};
+  const SessionResult r = session.run(stop);
+  EXPECT_EQ(r.reason, StopReason::Stall);
+  EXPECT_EQ(exit_code(s, r), 2);
+  EXPECT_EQ(std::string(to_string(r.reason)), "local minimum: operator help needed");
+}
+
+}  // namespace
+}  // namespace dmu
