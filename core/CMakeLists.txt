@@ -1,4 +1,11 @@
+# The built-in scenario is the file scenarios/planar-mobile.yaml, compiled in.
+set(builtin_yaml ${PROJECT_SOURCE_DIR}/scenarios/planar-mobile.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${builtin_yaml})
+file(READ ${builtin_yaml} DMU_BUILTIN_SCENARIO)
+configure_file(src/builtin_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp @ONLY)
+
 add_library(dmu_core STATIC
+  ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp
   src/model.cpp
   src/blackboard.cpp
   src/scenario.cpp

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs every Debian package dmu-agents needs to build, test and run (Debian 12).
+# Idempotent, and quick when everything is there: apt is not touched then.
+set -euo pipefail
+
+packages=(
+  g++ cmake ninja-build pkg-config
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools   # eProsima Fast DDS 2.9 + code generator
+  libyaml-cpp-dev                                           # scenario files
+  libcli11-dev                                              # command lines
+  libgtest-dev                                              # tests
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]} == 0)); then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+sudo=()
+if [[ $(id -u) -ne 0 ]]; then
+  command -v sudo >/dev/null || { echo "setup: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  sudo=(sudo)
+fi
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${sudo[@]}" apt-get update -q
+"${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
