@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   bool check_only = false;
   bool quiet = false;
   double progress = 1.0;
+  double tick_period = 0.0;
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
   app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
@@ -68,6 +69,8 @@ int main(int argc, char** argv) {
                "print 'KIND ID' for each agent of the scenario and exit (for launch scripts)");
   app.add_flag("--check", check_only, "validate the scenario and exit");
   app.add_flag("-q,--quiet", quiet, "print only the summary");
+  app.add_option("--tick-period", tick_period, "override the scenario's realtime tick period (s)")
+      ->check(CLI::Range(1e-4, 60.0));
   app.add_option("--progress", progress, "seconds between progress lines")
       ->check(CLI::Range(0.01, 3600.0));
   CLI11_PARSE(app, argc, argv);
@@ -81,6 +84,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (!mode.empty()) scenario.mode = mode == "lockstep" ? dmu::Mode::Lockstep : dmu::Mode::Realtime;
+  if (tick_period > 0) scenario.timing.tick_period = tick_period;
   if (print_agents) {
     for (const auto& a : scenario.agents) std::cout << a.kind << ' ' << a.id << '\n';
     return 0;

@@ -24,7 +24,7 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
     if (options.log) *options.log << "dmu-agent " << options.id << ": " << line << std::endl;
   };
   AgentStatusData status{options.id, options.kind, options.host, options.pid,
-                         AgentHealth::Starting, ""};
+                         AgentHealth::Starting, "", ""};
   bus.announce(status);
 
   std::optional<Bound> bound;

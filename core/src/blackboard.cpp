@@ -23,6 +23,7 @@ std::string_view to_string(Refusal r) {
     case Refusal::NotDue: return "agent not due at this tick";
     case Refusal::Duplicate: return "second contribution for the tick";
     case Refusal::AgentLost: return "agent not alive";
+    case Refusal::WrongOrigin: return "sent by another process than the agent's";
   }
   return "?";
 }
@@ -120,6 +121,7 @@ Blackboard::Blackboard(SceneModel model, Configuration start, std::vector<AgentS
     agent_may_drive_.push_back(std::move(may));
   }
   alive_.assign(agents_.size(), false);
+  origin_.resize(agents_.size());
   pending_.resize(agents_.size());
 }
 
@@ -179,6 +181,8 @@ SubmitResult Blackboard::submit(const Contribution& c) {
     return refuse(Refusal::FutureTick,
                   "tick " + std::to_string(c.tick) + " > current " + std::to_string(tick_));
   if (!alive_[agent]) return refuse(Refusal::AgentLost, "agent '" + spec.id + "'");
+  if (!c.origin.empty() && !origin_[agent].empty() && c.origin != origin_[agent])
+    return refuse(Refusal::WrongOrigin, "agent '" + spec.id + "' from " + c.origin);
   if (spec.paused) return refuse(Refusal::Paused, "agent '" + spec.id + "'");
   if (!due(agent, tick_)) return refuse(Refusal::NotDue, "rate " + std::to_string(spec.rate));
   if (pending_[agent]) return refuse(Refusal::Duplicate, "tick " + std::to_string(c.tick));
@@ -261,6 +265,11 @@ void Blackboard::set_alive(std::size_t agent, bool alive) {
   assert(agent < agents_.size());
   alive_[agent] = alive;
   if (!alive) pending_[agent].reset();
+}
+
+void Blackboard::set_origin(std::size_t agent, std::string origin) {
+  assert(agent < agents_.size());
+  origin_[agent] = std::move(origin);
 }
 
 void Blackboard::set_configuration(Configuration q) {

@@ -172,6 +172,17 @@ struct Session::Impl {
         return;
       }
       reports[*i].host = st.host;
+      if (bb.alive(*i) && st.origin != bb.origin(*i)) {
+        // Another process now speaks for this agent (a restart while the old one still
+        // lives, or a partition): the newest wins, the old one's contributions are refused.
+        const std::string text = "agent '" + st.agent_id + "' is now pid " +
+                                 std::to_string(st.pid) + " on " + st.host +
+                                 "; contributions of its previous process are refused";
+        log("  tick " + std::to_string(bb.tick()) + ": " + text);
+        event(EventKind::AgentJoined, st.agent_id, text);
+        ++reports[*i].joins;
+      }
+      bb.set_origin(*i, st.origin);
       if (!bb.alive(*i)) {
         bb.set_alive(*i, true);
         ++reports[*i].joins;

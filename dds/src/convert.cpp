@@ -148,7 +148,7 @@ msg::AgentStatus to_msg(const AgentStatusData& s) {
 AgentStatusData from_msg(const msg::AgentStatus& m) {
   const auto h = static_cast<std::uint32_t>(m.health());
   return AgentStatusData{m.agent_id(), m.kind(), m.host(), m.pid(),
-                         h <= 3 ? static_cast<AgentHealth>(h) : AgentHealth::Failed, m.message()};
+                         h <= 3 ? static_cast<AgentHealth>(h) : AgentHealth::Failed, m.message(), ""};
 }
 
 msg::Control to_msg(const ControlData& c) {

@@ -77,6 +77,18 @@ Key key_of(const fdds::InstanceHandle_t& h) {
   return k;
 }
 
+// The sending participant: the GUID prefix (first 12 bytes) of the writer, in hex.
+std::string origin_of(const fdds::InstanceHandle_t& h) {
+  const Key k = key_of(h);
+  static const char* hex = "0123456789abcdef";
+  std::string s;
+  for (std::size_t i = 0; i < 12; ++i) {
+    s += hex[k[i] >> 4];
+    s += hex[k[i] & 15];
+  }
+  return s;
+}
+
 // Owns a participant and everything created from it; deletes it all in the destructor.
 class Node {
  public:
@@ -246,12 +258,16 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
 
   void on_data_available(fdds::DataReader* reader) override {
     if (reader == contribution_reader) {
-      take_all<msg::Contribution>(reader, [&](const msg::Contribution& m, const fdds::SampleInfo&) {
-        push(from_msg(m));
+      take_all<msg::Contribution>(reader, [&](const msg::Contribution& m,
+                                              const fdds::SampleInfo& info) {
+        Contribution c = from_msg(m);
+        c.origin = origin_of(info.publication_handle);
+        push(std::move(c));
       });
     } else if (reader == status_reader) {
       take_all<msg::AgentStatus>(reader, [&](const msg::AgentStatus& m, const fdds::SampleInfo& info) {
         AgentStatusData st = from_msg(m);
+        st.origin = origin_of(info.publication_handle);
         const Key k = key_of(info.publication_handle);
         {
           std::lock_guard lock(mutex);
@@ -421,34 +437,6 @@ std::optional<StateData> DdsAgentBus::next_state(const std::optional<StateData>&
   };
   if (!impl_->cv.wait_until(lock, deadline, newer)) return std::nullopt;
   return impl_->state;
-}
-
-// ---------------------------------------------------------------- control client
-
-struct DdsControlClient::Impl {
-  Node node;
-  fdds::DataWriter* writer;
-  explicit Impl(const DdsOptions& o)
-      : node(o),
-        writer(node.writer(node.topic<msg::ControlPubSubType>(kControlTopic),
-                           writer_qos(Durability::Volatile, 64))) {}
-};
-
-DdsControlClient::DdsControlClient(const DdsOptions& options)
-    : impl_(std::make_unique<Impl>(options)) {}
-DdsControlClient::~DdsControlClient() = default;
-
-bool DdsControlClient::send(const ControlData& c, Clock::duration match_timeout) {
-  const auto deadline = Clock::now() + match_timeout;
-  fdds::PublicationMatchedStatus st;
-  while (impl_->writer->get_publication_matched_status(st) == ReturnCode_t::RETCODE_OK &&
-         st.current_count == 0) {
-    if (Clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  auto m = to_msg(c);
-  if (!impl_->writer->write(&m)) return false;
-  return impl_->writer->wait_for_acknowledgments(Duration_t{2, 0}) == ReturnCode_t::RETCODE_OK;
 }
 
 }  // namespace dmu::dds

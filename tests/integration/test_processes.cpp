@@ -122,6 +122,32 @@ TEST_F(Processes, KilledAgentIsNoticedAndTheSessionFinishes) {
   EXPECT_NE(traj.find("pull-a;pull-b", lone), std::string::npos) << "pull-b never contributed again";
 }
 
+TEST_F(Processes, RealtimeSessionOverDdsReachesItsTarget) {
+  auto a = agent("attraction", "attraction");
+  auto d = agent("constant", "drift");
+  auto bb = blackboard("run", {"--mode", "realtime", "--tick-period", "0.002"});
+  const auto code = bb->wait_exit(60s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  EXPECT_NE(bb->output().find("(realtime)"), std::string::npos);
+  EXPECT_TRUE(a->wait_exit(10s));
+}
+
+// SIGTERM: the agent says goodbye and the server takes it out of the schedule at once.
+TEST_F(Processes, TerminatedAgentLeavesCleanly) {
+  const std::string scenario = std::string(DMU_TEST_SCENARIOS) + "/long-walk.yaml";
+  auto a = agent("attraction", "pull-a");
+  auto b = agent("attraction", "pull-b");
+  auto bb = blackboard("run", {scenario});
+  ASSERT_TRUE(bb->wait_output("ticks/s)", 30s)) << bb->output();
+  b->kill(SIGTERM);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(bb->wait_output("agent 'pull-b' lost: left", 5s)) << bb->output();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 900ms) << "a clean exit is seen before any lease runs out";
+  EXPECT_EQ(b->wait_exit(10s), 0) << b->output();
+  EXPECT_EQ(bb->wait_exit(120s), 0) << bb->output();
+}
+
 TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {
   std::ofstream(dir_ / "bad.yaml") << "name: x\ndelta_pos: -1\n";
   Process bad({DMU_BLACKBOARD_EXE, (dir_ / "bad.yaml").string()}, dir_ / "bad.out");

@@ -4,6 +4,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <set>
 
 #include "dmu/core/blackboard.hpp"
 
@@ -38,7 +39,7 @@ class BlackboardTest : public ::testing::Test {
   static Contribution contrib(std::string agent, std::uint64_t tick,
                               std::vector<std::pair<std::string, double>> deltas,
                               std::string actor = "mobile") {
-    return Contribution{std::move(agent), "s1", tick, std::move(actor), std::move(deltas), {}};
+    return Contribution{std::move(agent), "s1", tick, std::move(actor), std::move(deltas), {}, ""};
   }
 };
 
@@ -163,7 +164,7 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
   const double inf = std::numeric_limits<double>::infinity();
   auto nothing = [](Blackboard&) {};
   auto base = [](std::vector<std::pair<std::string, double>> d) {
-    return Contribution{"a", "s1", 1, "mobile", std::move(d), {}};
+    return Contribution{"a", "s1", 1, "mobile", std::move(d), {}, ""};
   };
   std::vector<RefusalCase> cases;
   cases.push_back({"NaN delta", Refusal::NonFinite, nothing, base({{"x", nan}})});
@@ -184,11 +185,11 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
     cases.push_back({"wrong session", Refusal::WrongSession, nothing, c});
   }
   cases.push_back({"wrong actor", Refusal::WrongActor, nothing,
-                   Contribution{"a", "s1", 1, "other", {{"z", 1}}, {}}});
+                   Contribution{"a", "s1", 1, "other", {{"z", 1}}, {}, ""}});
   cases.push_back({"unknown DOF", Refusal::UnknownDof, nothing, base({{"w", 1}})});
   cases.push_back({"duplicate DOF", Refusal::DuplicateDof, nothing, base({{"x", 1}, {"x", 2}})});
   cases.push_back({"forbidden DOF", Refusal::ForbiddenDof, nothing,
-                   Contribution{"b", "s1", 1, "mobile", {{"x", 1}}, {}}});
+                   Contribution{"b", "s1", 1, "mobile", {{"x", 1}}, {}, ""}});
   {
     auto c = base({{"x", 1}});
     c.tick = 0;
@@ -211,12 +212,22 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
   cases.push_back({"paused", Refusal::Paused, [](Blackboard& bb) { bb.set_paused("a", true); },
                    base({{"x", 1}})});
   cases.push_back({"not due", Refusal::NotDue, nothing,
-                   Contribution{"c", "s1", 1, "mobile", {{"x", 1}}, {}}});
+                   Contribution{"c", "s1", 1, "mobile", {{"x", 1}}, {}, ""}});
   cases.push_back({"duplicate", Refusal::Duplicate,
                    [&](Blackboard& bb) { ASSERT_TRUE(bb.submit(base({{"y", 1}})).accepted()); },
                    base({{"x", 1}})});
   cases.push_back({"dead agent", Refusal::AgentLost, [](Blackboard& bb) { bb.set_alive(0, false); },
                    base({{"x", 1}})});
+  {
+    auto c = base({{"x", 1}});
+    c.origin = "old-process";
+    cases.push_back({"previous incarnation", Refusal::WrongOrigin,
+                     [](Blackboard& bb) { bb.set_origin(0, "new-process"); }, c});
+  }
+
+  std::set<Refusal> covered;
+  for (const auto& tc : cases) covered.insert(tc.expected);
+  EXPECT_EQ(covered.size(), kRefusalCount) << "a refusal reason has no case here";
 
   for (const auto& tc : cases) {
     SCOPED_TRACE(tc.name);

@@ -64,6 +64,22 @@ TEST(Session, PlanarMobileReachesItsTargetInProcess) {
   EXPECT_EQ(d.code, 0);
 }
 
+TEST(Session, RealtimeTicksOnTheWallClock) {
+  InProcessBus bus;
+  InProcessBus::Server server(bus);
+  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  s.mode = Mode::Realtime;
+  s.timing.tick_period = 0.001;
+  Session session(s, server, options("rt"));
+  AgentThread a(bus, "attraction", "attraction");
+  AgentThread d(bus, "drift", "constant");
+  std::atomic<bool> stop{false};
+  const SessionResult r = session.run(stop);
+  EXPECT_EQ(r.reason, StopReason::TargetReached);
+  // Never faster than the period (a lower bound holds on any machine, however loaded).
+  EXPECT_GE(r.tick_seconds, 0.95 * static_cast<double>(r.ticks) * s.timing.tick_period);
+}
+
 // An agent that never answers: lockstep waits for its timeout, reports it late, goes on.
 TEST(Session, LockstepDoesNotHangOnASilentAgent) {
   InProcessBus bus;
@@ -72,8 +88,8 @@ TEST(Session, LockstepDoesNotHangOnASilentAgent) {
   s.timing.agent_timeout = 0.05;
   s.stop.max_ticks = 3;
   Session session(s, server, options("silent"));
-  bus.inject(AgentSeen{AgentStatusData{"drift", "constant", "h", 1, AgentHealth::Working, ""}});
-  bus.inject(AgentSeen{AgentStatusData{"attraction", "attraction", "h", 2, AgentHealth::Working, ""}});
+  bus.inject(AgentSeen{AgentStatusData{"drift", "constant", "h", 1, AgentHealth::Working, "", ""}});
+  bus.inject(AgentSeen{AgentStatusData{"attraction", "attraction", "h", 2, AgentHealth::Working, "", ""}});
   std::atomic<bool> stop{false};
   const auto t0 = Clock::now();
   const SessionResult r = session.run(stop);
@@ -96,7 +112,7 @@ TEST(Session, LostAgentLeavesTheScheduleAndRejoins) {
   s.stop.stall_ticks = 1000;
   Session session(s, server, options("lost"));
   auto a = std::make_unique<AgentThread>(bus, "attraction", "attraction");
-  bus.inject(AgentSeen{AgentStatusData{"drift", "constant", "h", 1, AgentHealth::Working, ""}});
+  bus.inject(AgentSeen{AgentStatusData{"drift", "constant", "h", 1, AgentHealth::Working, "", ""}});
   // The drift "agent" dies before ever answering; liveliness tracking reports it.
   bus.inject(AgentGone{"drift", "liveliness lost"});
   std::atomic<bool> stop{false};

@@ -23,6 +23,9 @@ struct Contribution {
   std::string actor;
   std::vector<std::pair<std::string, double>> deltas;  // direction only; empty = nothing to do
   std::vector<std::pair<std::string, double>> diagnostics;
+  // Which process sent it, as the transport identifies it (empty: unknown). Set on receipt,
+  // never taken from the message.
+  std::string origin;
 };
 
 enum class Refusal : std::uint8_t {
@@ -40,8 +43,9 @@ enum class Refusal : std::uint8_t {
   NotDue,         // the agent is not due at this tick (its rate)
   Duplicate,      // a second contribution for the same tick
   AgentLost,      // the agent is not (or no longer) alive
+  WrongOrigin,    // sent by another process than the agent's latest incarnation
 };
-inline constexpr std::size_t kRefusalCount = 14;
+inline constexpr std::size_t kRefusalCount = 15;
 
 std::string_view to_string(Refusal r);
 
@@ -103,6 +107,9 @@ class Blackboard {
   bool set_rate(std::string_view agent, std::uint32_t rate);
   void set_deltas(double delta_pos, double delta_or);
   void set_alive(std::size_t agent, bool alive);
+  // The process the agent's contributions must come from (empty: any).
+  void set_origin(std::size_t agent, std::string origin);
+  const std::string& origin(std::size_t agent) const { return origin_[agent]; }
   // Replaces the configuration (operator "move the mobile", resume); clamps to limits.
   void set_configuration(Configuration q);
 
@@ -123,6 +130,7 @@ class Blackboard {
   std::vector<std::size_t> agent_actor_;          // actor index per agent
   std::vector<std::vector<bool>> agent_may_drive_;  // per agent, per DOF of its actor
   std::vector<bool> alive_;
+  std::vector<std::string> origin_;
   std::vector<std::optional<Pending>> pending_;
   BlackboardParams params_;
   std::uint64_t tick_ = 0;

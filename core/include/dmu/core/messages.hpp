@@ -44,6 +44,7 @@ struct AgentStatusData {
   std::uint32_t pid = 0;
   AgentHealth health = AgentHealth::Starting;
   std::string message;
+  std::string origin;  // set by the transport on receipt (see Contribution::origin)
 };
 
 // Invalid stands for a command value this build does not know (refused with a reason).

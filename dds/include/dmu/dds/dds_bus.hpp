@@ -57,17 +57,4 @@ class DdsAgentBus final : public AgentBus {
   std::unique_ptr<Impl> impl_;
 };
 
-// Sends control commands (the dmu-ctl and viewer side of the control topic).
-class DdsControlClient {
- public:
-  explicit DdsControlClient(const DdsOptions& options);
-  ~DdsControlClient();
-  // Waits up to `match_timeout` for the blackboard's control reader, then sends.
-  bool send(const ControlData& c, Clock::duration match_timeout);
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
-
 }  // namespace dmu::dds
