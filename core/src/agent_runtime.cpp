@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <thread>
 
 #include "dmu/core/agents.hpp"
 
@@ -89,7 +90,10 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
     if (s->session_id != bound->description.session_id) {
       // A new session (or a restarted blackboard): take its description when it is here.
       auto d = bus.description(Clock::now() + 100ms);
-      if (!d || d->session_id != s->session_id) continue;
+      if (!d || d->session_id != s->session_id) {
+        std::this_thread::sleep_for(5ms);  // its description is still on the way
+        continue;
+      }
       bound.reset();
       last.reset();
       if (auto rc = bind(std::move(*d))) {

@@ -367,6 +367,18 @@ struct Session::Impl {
     std::uint64_t unchanged_since = bb.tick();
     while (true) {
       if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
+      if (sc.mode == Mode::Lockstep && !any_alive()) {
+        // Every agent is gone: ticking on would only run into a false stall. Wait for one to
+        // come back, as long as we waited for them at start-up.
+        log("  tick " + std::to_string(bb.tick()) + ": no live agent; waiting up to " +
+            std::to_string(static_cast<int>(sc.timing.startup_timeout)) + " s for one to rejoin");
+        receive_until(Clock::now() + to_duration(sc.timing.startup_timeout), stop,
+                      [&] { return any_alive(); });
+        if (!any_alive()) {
+          if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
+          return finish(StopReason::NoAgents, started);
+        }
+      }
       apply_controls();
       const StateData st = state(true);
       state_published = Clock::now();

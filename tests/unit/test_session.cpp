@@ -123,6 +123,49 @@ TEST(Session, LostAgentLeavesTheScheduleAndRejoins) {
   EXPECT_GT(r.agents[0].contributions, 0u);
 }
 
+// With every agent gone mid-run, lockstep waits for one to come back instead of ticking into
+// a false stall; if none does within the start-up timeout, the session ends with NoAgents.
+TEST(Session, LockstepWaitsWhenEveryAgentIsGone) {
+  for (const bool comes_back : {false, true}) {
+    SCOPED_TRACE(comes_back ? "agent comes back" : "agent stays away");
+    InProcessBus bus;
+    InProcessBus::Server server(bus);
+    Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+    s.agents.pop_back();  // attraction only
+    s.delta_pos = 0.0005;  // ~20000 ticks: still walking when it is lost
+    s.goal->tolerance = 0.001;
+    s.stop.max_ticks = 100000;
+    s.timing.startup_timeout = 0.3;
+    Session session(s, server, options("gone"));
+    AgentThread a(bus, "attraction", "attraction");
+    std::thread faults([&] {
+      auto started = [&] {
+        for (const auto& e : bus.events())
+          if (e.kind == EventKind::SessionStarted) return true;
+        return false;
+      };
+      while (!started()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      bus.inject(AgentGone{"attraction", "killed"});
+      if (comes_back) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        bus.inject(AgentSeen{AgentStatusData{"attraction", "attraction", "h", 1,
+                                             AgentHealth::Working, "", ""}});
+      }
+    });
+    std::atomic<bool> stop{false};
+    const SessionResult r = session.run(stop);
+    faults.join();
+    EXPECT_EQ(r.agents[0].losses, 1u);
+    if (comes_back) {
+      EXPECT_EQ(r.reason, StopReason::TargetReached);
+      EXPECT_EQ(r.agents[0].joins, 2u);
+    } else {
+      EXPECT_EQ(r.reason, StopReason::NoAgents);
+      EXPECT_GT(r.ticks, 0u);
+    }
+  }
+}
+
 TEST(Session, ControlPausesAndChangesRatesFromTheNextTick) {
   InProcessBus bus;
   InProcessBus::Server server(bus);
