@@ -12,7 +12,10 @@ add_library(dmu_core STATIC
   src/agents.cpp
   src/agent_runtime.cpp
   src/session.cpp
-  src/inprocess_bus.cpp)
+  src/inprocess_bus.cpp
+  src/geometry.cpp
+  src/collision.cpp)
 add_library(dmu::core ALIAS dmu_core)
 target_include_directories(dmu_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dmu_core PUBLIC yaml-cpp Threads::Threads PRIVATE dmu::warnings)
+target_link_libraries(dmu_core PUBLIC yaml-cpp Eigen3::Eigen fcl Threads::Threads
+  PRIVATE assimp::assimp dmu::warnings)

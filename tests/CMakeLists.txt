@@ -4,8 +4,12 @@ add_executable(dmu_unit_tests
   unit/test_blackboard.cpp
   unit/test_scenario.cpp
   unit/test_agents.cpp
-  unit/test_session.cpp)
+  unit/test_session.cpp
+  unit/test_geometry.cpp
+  unit/test_collision.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
+set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
+target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}")
 gtest_discover_tests(dmu_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
 
 # Integration: real dmu-blackboard and dmu-agent processes over Fast DDS, one domain per test.

@@ -1,0 +1,99 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "dmu/core/collision.hpp"
+#include "dmu/core/geometry.hpp"
+
+namespace dmu {
+namespace {
+
+namespace fs = std::filesystem;
+
+void expect_error(const std::function<void()>& f, const std::string& part) {
+  try {
+    f();
+    FAIL() << "no error; expected one containing '" << part << "'";
+  } catch (const GeometryError& e) {
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+  }
+}
+
+TEST(Geometry, PrimitivesAreClosedManifolds) {
+  for (Mesh m : {make_box({1, 2, 3}), make_sphere(1, 24), make_cylinder(0.5, 2, 16),
+                 make_capsule(0.4, 1, 20), make_capsule(0.4, 0, 8)}) {
+    const auto report = validate_mesh(m, "primitive");
+    EXPECT_EQ(report.boundary_edges, 0u);
+    EXPECT_EQ(report.degenerate_removed, 0u);
+  }
+  EXPECT_EQ(make_box({1, 1, 1}).triangle_count(), 12u);
+  EXPECT_NEAR(make_sphere(2, 64).radius(), 2.0, 1e-12);
+}
+
+TEST(Geometry, BadMeshesGetClearErrors) {
+  expect_error([] { Mesh m; validate_mesh(m, "empty.stl"); }, "empty.stl: the mesh is empty");
+  expect_error(
+      [] {
+        Mesh m = make_box({1, 1, 1});
+        m.vertices[3].x() = std::nan("");
+        validate_mesh(m, "nan.obj");
+      },
+      "nan.obj: vertex 3 has a non-finite coordinate");
+  expect_error(
+      [] {
+        Mesh m = make_box({1, 1, 1});
+        m.triangles[0][1] = 99;
+        validate_mesh(m, "idx.ply");
+      },
+      "refers to a vertex that does not exist");
+  expect_error(
+      [] {
+        Mesh m = make_box({1, 1, 1});
+        // A fin on a box edge: three triangles on one edge.
+        m.vertices.emplace_back(-2, -2, -0.5);
+        m.triangles.push_back({0, 1, static_cast<std::uint32_t>(m.vertices.size() - 1)});
+        validate_mesh(m, "fin.stl");
+      },
+      "non-manifold");
+  expect_error([] { make_box({1, -1, 1}); }, "box");
+  expect_error([] { make_sphere(1, 2); }, "segments");
+}
+
+TEST(Geometry, LoadsMeshFilesAndReportsBrokenOnes) {
+  const fs::path dir = fs::temp_directory_path() / ("dmu-geom-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "tet.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
+                                    "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
+  Mesh tet = load_mesh_file(dir / "tet.obj");
+  EXPECT_EQ(tet.triangle_count(), 4u);
+  EXPECT_EQ(validate_mesh(tet, "tet.obj").boundary_edges, 0u);
+  std::ofstream(dir / "broken.stl") << "solid x\n facet normal 0 0 1\n outer loop\n vertex 0 0";
+  expect_error([&] { load_mesh_file(dir / "broken.stl"); }, "broken.stl");
+  std::ofstream(dir / "garbage.dae") << "<COLLADA><nothing";
+  expect_error([&] { load_mesh_file(dir / "garbage.dae"); }, "garbage.dae");
+  expect_error([&] { load_mesh_file(dir / "missing.glb"); }, "no such mesh file");
+  fs::remove_all(dir);
+}
+
+TEST(Geometry, OmplBenchmarkScenesLoad) {
+  const fs::path dir = DMU_OMPL_DIR;
+  if (!fs::exists(dir)) GTEST_SKIP() << "no OMPL scenes at " << dir;
+  int loaded = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".dae") continue;
+    Mesh m = load_mesh_file(entry.path());
+    const auto report = validate_mesh(m, entry.path().filename().string(), true);
+    CollisionModel model(m);
+    std::cout << entry.path().filename().string() << ": " << m.triangle_count() << " triangles, "
+              << m.vertices.size() << " vertices, " << report.boundary_edges
+              << " boundary edges, " << report.non_manifold_edges << " non-manifold edges, "
+              << report.duplicates_removed << " duplicate triangles removed\n";
+    EXPECT_GT(m.triangle_count(), 10u);
+    ++loaded;
+  }
+  EXPECT_EQ(loaded, 10);
+}
+
+}  // namespace
+}  // namespace dmu
