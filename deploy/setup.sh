@@ -7,6 +7,8 @@ packages=(
   g++ cmake ninja-build pkg-config
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools   # eProsima Fast DDS 2.9 + code generator
   libyaml-cpp-dev                                           # scenario files
+  libeigen3-dev libfcl-dev libccd-dev                       # geometry, bounding-volume hierarchies
+  libassimp-dev                                             # mesh files
   libcli11-dev                                              # command lines
   libgtest-dev                                              # tests
 )

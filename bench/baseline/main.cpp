@@ -96,7 +96,8 @@ void usage(std::ostream& os) {
         "Usage: dmu-bench-baseline [options]\n"
         "  --agents N          answerer processes (default 1)\n"
         "  --ticks T           timed ticks (default 2000; one untimed warm-up tick first)\n"
-        "  --transport T       shm, udp or default (shared memory + UDP; default)\n"
+        "  --transport T       shm, udp, or default (= builtin: Fast DDS's shared memory +\n"
+        "                      UDP; the default)\n"
         "  --domain D          DDS domain id 0..232 (default 0)\n"
         "  --timeout S         seconds to wait for the answers of one tick (default 2)\n"
         "  --summary FILE      also write the figures as YAML to FILE\n"
@@ -148,7 +149,7 @@ Options parse(int argc, char** argv) {
         o.transport = Transport::SharedMemory;
       else if (o.transport_name == "udp")
         o.transport = Transport::Udp;
-      else if (o.transport_name == "default")
+      else if (o.transport_name == "default" || o.transport_name == "builtin")
         o.transport = Transport::Default;
       else
         throw std::invalid_argument("--transport must be shm, udp or default, not '" +
