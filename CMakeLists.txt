@@ -16,7 +16,10 @@ option(DMU_BUILD_BENCH "Build the benchmarks" ON)
 
 # Warnings for the project's own targets only; generated fastddsgen code gets none.
 add_library(dmu_warnings INTERFACE)
-target_compile_options(dmu_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${DMU_WERROR}>:-Werror>)
+target_compile_options(dmu_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${DMU_WERROR}>:-Werror>
+  # GCC 12 reports -Wrestrict inside std::string's operator+ at -O3 (GCC bug 105651, false
+  # positive); it is not a finding about this code.
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 add_library(dmu::warnings ALIAS dmu_warnings)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

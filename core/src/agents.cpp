@@ -8,7 +8,7 @@
 namespace dmu {
 
 const std::vector<std::string>& agent_kinds() {
-  static const std::vector<std::string> kinds = {"attraction", "constant"};
+  static const std::vector<std::string> kinds = {"attraction", "constant", "repulsion"};
   return kinds;
 }
 
@@ -67,6 +67,7 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
   if (!ti) throw AgentConfigError("agent '" + spec.id + "': unknown target '" + target_name + "'");
   p.target_x = d.model.targets[*ti].x;
   p.target_y = d.model.targets[*ti].y;
+  p.target_z = d.model.targets[*ti].z;
   auto driven = [&](const char* name) -> std::optional<std::size_t> {
     for (const auto& dof : spec.dofs)
       if (dof == name) return actor.dof_index(name);
@@ -74,22 +75,54 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
   };
   p.x = driven("x");
   p.y = driven("y");
+  p.z = driven("z");
   p.theta = driven("theta");
-  if (!p.x && !p.y && !p.theta)
+  if (!p.theta && (p.theta = driven("yaw"))) p.heading = "yaw";
+  if (!p.x && !p.y && !p.z && !p.theta)
     throw AgentConfigError("agent '" + spec.id +
-                           "' (attraction) drives none of the DOFs x, y, theta of its actor");
-  const bool has_position = actor.dof_index("x") || actor.dof_index("y");
+                           "' (attraction) drives none of the DOFs x, y, z, theta/yaw of its actor");
+  const bool has_position = actor.dof_index("x") || actor.dof_index("y") || actor.dof_index("z");
   if (!has_position || (p.theta && !(actor.dof_index("x") && actor.dof_index("y"))))
     throw AgentConfigError("agent '" + spec.id + "' (attraction): actor '" + actor.name +
                            "' needs DOFs x and y");
   if (p.theta && actor.dofs[*p.theta].kind != DofKind::Rotational)
-    throw AgentConfigError("agent '" + spec.id + "': DOF theta must be rotational");
+    throw AgentConfigError("agent '" + spec.id + "': its heading DOF must be rotational");
   if (params["position_deadband"])
     p.position_deadband = param_number(spec, params["position_deadband"], "position_deadband");
   if (params["heading_deadband"])
     p.heading_deadband =
         param_number(spec, params["heading_deadband"], "heading_deadband") * std::numbers::pi / 180;
   return std::make_unique<AttractionAgent>(p);
+}
+
+std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, const AgentSpec& spec) {
+  const YAML::Node params = parse_params(spec);
+  check_keys(spec, params, {"step_translation", "step_rotation"});
+  const auto ai = d.model.actor_index(spec.actor);
+  if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
+  const Actor& actor = d.model.actors[*ai];
+  std::optional<double> step_t, step_r;
+  if (params["step_translation"]) {
+    step_t = param_number(spec, params["step_translation"], "step_translation");
+    if (*step_t <= 0) throw AgentConfigError("agent '" + spec.id + "': step_translation must be > 0");
+  }
+  if (params["step_rotation"]) {
+    step_r = param_number(spec, params["step_rotation"], "step_rotation") * std::numbers::pi / 180;
+    if (*step_r <= 0) throw AgentConfigError("agent '" + spec.id + "': step_rotation must be > 0");
+  }
+  std::vector<std::size_t> dofs;
+  std::vector<std::optional<double>> steps;
+  for (const auto& name : spec.dofs) {
+    const auto di = actor.dof_index(name);
+    if (!di) throw AgentConfigError("agent '" + spec.id + "': unknown DOF '" + name + "'");
+    dofs.push_back(*di);
+    steps.push_back(actor.dofs[*di].kind == DofKind::Translational ? step_t : step_r);
+  }
+  auto agent = std::make_unique<RepulsionAgent>(d, *ai, std::move(dofs), std::move(steps));
+  if (!agent->collision().has_geometry())
+    throw AgentConfigError("agent '" + spec.id + "' (repulsion): actor '" + actor.name +
+                           "' has no geometry to keep out of collision");
+  return agent;
 }
 
 std::unique_ptr<AgentAlgorithm> make_constant(const SessionDescription& d, const AgentSpec& spec) {
@@ -118,6 +151,7 @@ std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description
   const AgentSpec& spec = description.agents.at(agent);
   if (spec.kind == "attraction") return make_attraction(description, spec);
   if (spec.kind == "constant") return make_constant(description, spec);
+  if (spec.kind == "repulsion") return make_repulsion(description, spec);
   throw AgentConfigError("agent '" + spec.id + "': unknown kind '" + spec.kind + "'");
 }
 
@@ -125,23 +159,45 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
   const auto& q = state.q.at(p_.actor);
   const double px = p_.x ? q[*p_.x] : 0.0;
   const double py = p_.y ? q[*p_.y] : 0.0;
+  const double pz = p_.z ? q[*p_.z] : 0.0;
   const double ux = p_.x ? p_.target_x - px : 0.0;
   const double uy = p_.y ? p_.target_y - py : 0.0;
-  const double distance = std::hypot(ux, uy);
+  const double uz = p_.z ? p_.target_z - pz : 0.0;
+  const double distance = std::sqrt(ux * ux + uy * uy + uz * uz);
   const double pos_band = p_.position_deadband.value_or(0.5 * state.delta_pos);
   out.diagnostics.emplace_back("distance", distance);
   if (distance > pos_band) {
     if (p_.x) out.deltas.emplace_back("x", ux);
     if (p_.y) out.deltas.emplace_back("y", uy);
+    if (p_.z) out.deltas.emplace_back("z", uz);
   }
-  if (p_.theta && distance > pos_band) {
+  if (p_.theta && std::hypot(ux, uy) > pos_band) {
     // Heading that makes y_m = (-sin θ, cos θ) collinear with u.
     const double wanted = std::atan2(-ux, uy);
     const double error = wrap_angle(wanted - q[*p_.theta]);
     out.diagnostics.emplace_back("heading_error", error);
     if (std::abs(error) > p_.heading_deadband.value_or(0.5 * state.delta_or))
-      out.deltas.emplace_back("theta", error);
+      out.deltas.emplace_back(p_.heading, error);
   }
+}
+
+RepulsionAgent::RepulsionAgent(const SessionDescription& d, std::size_t actor,
+                               std::vector<std::size_t> dofs,
+                               std::vector<std::optional<double>> steps)
+    : collision_(d.model, actor), dofs_(std::move(dofs)) {
+  for (std::size_t k = 0; k < dofs_.size(); ++k) {
+    names_.push_back(d.model.actors[actor].dofs[dofs_[k]].name);
+    steps_.push_back(steps[k].value_or(collision_.default_step(dofs_[k])));
+  }
+}
+
+void RepulsionAgent::compute(const StateData& state, Contribution& out) {
+  const auto g = collision_.gradient(state.q, dofs_, steps_, workspace_);
+  out.diagnostics.emplace_back("collision_length", g.length);
+  out.diagnostics.emplace_back("crossing_pairs", static_cast<double>(g.crossing_pairs));
+  if (g.length == 0.0) return;
+  for (std::size_t k = 0; k < dofs_.size(); ++k)
+    if (g.gradient[k] != 0.0) out.deltas.emplace_back(names_[k], -g.gradient[k]);
 }
 
 void ConstantAgent::compute(const StateData&, Contribution& out) { out.deltas = delta_; }

@@ -30,6 +30,24 @@ std::size_t SceneModel::dof_count() const {
   return n;
 }
 
+Eigen::Isometry3d root_pose(const Actor& actor, const std::vector<double>& q) {
+  double v[6] = {0, 0, 0, 0, 0, 0};  // x y z roll pitch yaw
+  static const char* names[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
+  for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
+    const std::string& n = actor.dofs[d].name;
+    for (int k = 0; k < 6; ++k)
+      if (n == names[k]) v[k] = q[d];
+    if (n == "theta") v[5] = q[d];
+  }
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  pose.linear() = (Eigen::AngleAxisd(v[5], Eigen::Vector3d::UnitZ()) *
+                   Eigen::AngleAxisd(v[4], Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(v[3], Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  return pose;
+}
+
 double wrap_angle(double radians) {
   constexpr double two_pi = 2.0 * std::numbers::pi;
   double r = std::remainder(radians, two_pi);  // in [-pi, pi]

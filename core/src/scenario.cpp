@@ -1,5 +1,7 @@
 #include "dmu/core/scenario.hpp"
 
+#include "dmu/core/geometry.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cctype>
@@ -17,7 +19,8 @@ namespace {
 
 class Parser {
  public:
-  explicit Parser(std::string source) : source_(std::move(source)) {}
+  Parser(std::string source, std::filesystem::path base_dir)
+      : source_(std::move(source)), base_dir_(std::move(base_dir)) {}
 
   [[noreturn]] void fail(const YAML::Node& node, const std::string& what) const {
     std::ostringstream os;
@@ -109,7 +112,8 @@ class Parser {
     if (!root.IsMap()) fail(root, "a scenario must be a YAML mapping");
     only_keys(root,
               {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period",
-               "agent_timeout", "startup_timeout", "stop", "actors", "targets", "goal", "agents"},
+               "agent_timeout", "startup_timeout", "stop", "actors", "targets", "goal", "agents",
+               "environment"},
               "the scenario");
     Scenario s;
     s.source = source_;
@@ -152,6 +156,11 @@ class Parser {
     const auto actors = require(root, "actors", "the scenario");
     if (!actors.IsSequence() || actors.size() == 0) fail(actors, "actors must be a non-empty list");
     for (const auto& a : actors) parse_actor(a, s);
+
+    if (const auto env = root["environment"]) {
+      if (!env.IsSequence()) fail(env, "environment must be a list of bodies");
+      for (const auto& b : env) s.model.bodies.push_back(parse_body(b, "", s.model));
+    }
 
     if (const auto targets = root["targets"]) {
       if (!targets.IsSequence()) fail(targets, "targets must be a list");
@@ -226,8 +235,99 @@ class Parser {
   }
 
  private:
+  std::vector<double> numbers(const YAML::Node& n, std::size_t count, const std::string& what) const {
+    if (!n.IsSequence() || n.size() != count)
+      fail(n, what + " must be a list of " + std::to_string(count) + " numbers");
+    std::vector<double> v;
+    for (const auto& x : n) v.push_back(number(x, what));
+    return v;
+  }
+
+  int segments(const YAML::Node& shape, const std::string& what) const {
+    if (!shape["segments"]) return 32;
+    return static_cast<int>(count(shape["segments"], what + " segments", 3));
+  }
+
+  // One body: a primitive or a mesh file, posed and checked. For an actor's body the pose is
+  // in the actor's frame.
+  Body parse_body(const YAML::Node& b, const std::string& actor, const SceneModel& model) const {
+    only_keys(b, {"name", "box", "sphere", "cylinder", "capsule", "mesh", "pose", "allow_non_manifold"},
+              "a body");
+    Body body;
+    body.actor = actor;
+    if (b["name"])
+      body.name = identifier(b["name"], "body name");
+    else
+      body.name = (actor.empty() ? "body" : actor) + "-" + std::to_string(model.bodies.size());
+    for (const auto& other : model.bodies)
+      if (other.name == body.name) fail(b, "two bodies named '" + body.name + "'");
+    if (b["allow_non_manifold"]) body.allow_non_manifold = flag(b["allow_non_manifold"], "allow_non_manifold");
+    const std::string where = "body '" + body.name + "'";
+    int shapes = 0;
+    for (const char* k : {"box", "sphere", "cylinder", "capsule", "mesh"}) shapes += b[k] ? 1 : 0;
+    if (shapes != 1) fail(b, where + " needs exactly one of box, sphere, cylinder, capsule, mesh");
+    Mesh mesh;
+    std::string source = source_ + ": " + where;
+    try {
+      if (const YAML::Node n = b["box"]) {
+        only_keys(n, {"size"}, where + " box");
+        const auto v = numbers(require(n, "size", where + " box"), 3, "box size");
+        mesh = make_box(Eigen::Vector3d(v[0], v[1], v[2]));
+      } else if (const YAML::Node n = b["sphere"]) {
+        only_keys(n, {"radius", "segments"}, where + " sphere");
+        mesh = make_sphere(positive(require(n, "radius", where), "radius"), segments(n, where));
+      } else if (const YAML::Node n = b["cylinder"]) {
+        only_keys(n, {"radius", "length", "segments"}, where + " cylinder");
+        mesh = make_cylinder(positive(require(n, "radius", where), "radius"),
+                             positive(require(n, "length", where), "length"), segments(n, where));
+      } else if (const YAML::Node n = b["capsule"]) {
+        only_keys(n, {"radius", "length", "segments"}, where + " capsule");
+        mesh = make_capsule(positive(require(n, "radius", where), "radius"),
+                            positive(require(n, "length", where), "length"), segments(n, where));
+      } else {
+        const YAML::Node mn = b["mesh"];
+        only_keys(mn, {"file", "unit", "scale"}, where + " mesh");
+        const std::filesystem::path file = text(require(mn, "file", where + " mesh"), "mesh file");
+        const std::filesystem::path path = file.is_absolute() ? file : base_dir_ / file;
+        double scale = mn["scale"] ? positive(mn["scale"], "mesh scale") : 1.0;
+        if (mn["unit"]) {
+          try {
+            scale *= unit_scale(text(mn["unit"], "mesh unit"));
+          } catch (const std::invalid_argument& e) {
+            fail(mn["unit"], e.what());
+          }
+        }
+        source = path.string();
+        mesh = load_mesh_file(path);
+        transform(mesh, Eigen::Isometry3d::Identity(), scale);
+      }
+    } catch (const GeometryError& e) {
+      fail(b, e.what());
+    }
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    if (const auto p = b["pose"]) {
+      only_keys(p, {"xyz", "rpy"}, where + " pose");
+      if (p["xyz"]) {
+        const auto t = numbers(p["xyz"], 3, "pose xyz");
+        pose.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+      }
+      if (p["rpy"]) {
+        const auto r = numbers(p["rpy"], 3, "pose rpy");
+        pose.linear() = rotation_rpy(angle_ * r[0], angle_ * r[1], angle_ * r[2]);
+      }
+    }
+    transform(mesh, pose);
+    try {
+      validate_mesh(mesh, source, body.allow_non_manifold);
+    } catch (const GeometryError& e) {
+      fail(b, e.what());
+    }
+    body.mesh = std::make_shared<const Mesh>(std::move(mesh));
+    return body;
+  }
+
   void parse_actor(const YAML::Node& a, Scenario& s) const {
-    only_keys(a, {"name", "dofs", "start"}, "an actor");
+    only_keys(a, {"name", "dofs", "start", "geometry"}, "an actor");
     Actor actor;
     actor.name = identifier(require(a, "name", "an actor"), "actor name");
     if (s.model.actor_index(actor.name)) fail(a, "two actors named '" + actor.name + "'");
@@ -284,18 +384,24 @@ class Parser {
           q[*di] = v;
       }
     }
+    if (const auto g = a["geometry"]) {
+      if (!g.IsSequence()) fail(g, "geometry of actor '" + actor.name + "' must be a list of bodies");
+      for (const auto& b : g) s.model.bodies.push_back(parse_body(b, actor.name, s.model));
+    }
     s.model.actors.push_back(std::move(actor));
     s.start.push_back(std::move(q));
   }
 
   std::string source_;
+  std::filesystem::path base_dir_;
   double angle_ = std::numbers::pi / 180.0;  // scenario angles are in degrees by default
 };
 
 }  // namespace
 
-Scenario parse_scenario(const std::string& yaml_text, const std::string& source) {
-  return Parser(source).parse(yaml_text);
+Scenario parse_scenario(const std::string& yaml_text, const std::string& source,
+                        const std::filesystem::path& base_dir) {
+  return Parser(source, base_dir).parse(yaml_text);
 }
 
 Scenario load_scenario(const std::filesystem::path& file) {
@@ -303,7 +409,7 @@ Scenario load_scenario(const std::filesystem::path& file) {
   if (!in) throw ScenarioError(file.string() + ": cannot open the scenario file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_scenario(text.str(), file.string());
+  return parse_scenario(text.str(), file.string(), file.parent_path());
 }
 
 }  // namespace dmu

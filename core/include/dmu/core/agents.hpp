@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dmu/core/messages.hpp"
+#include "dmu/core/scene_collision.hpp"
 
 namespace dmu {
 
@@ -39,8 +40,9 @@ std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description
 // (default Δpos/2 and Δor/2), where a normalised step would only overshoot.
 struct AttractionParams {
   std::size_t actor = 0;
-  std::optional<std::size_t> x, y, theta;  // DOF indices the agent drives
-  double target_x = 0.0, target_y = 0.0;
+  std::optional<std::size_t> x, y, z, theta;  // DOF indices the agent drives
+  std::string heading = "theta";              // the heading DOF's name: theta or yaw
+  double target_x = 0.0, target_y = 0.0, target_z = 0.0;
   std::optional<double> position_deadband;  // metres; default Δpos / 2
   std::optional<double> heading_deadband;   // radians; default Δor / 2
 };
@@ -52,6 +54,24 @@ class AttractionAgent final : public AgentAlgorithm {
 
  private:
   AttractionParams p_;
+};
+
+// Repulsion (paper §III.B, Fig. 11c): contribution -∇l, the gradient of the length of the
+// intersection line between the actor's bodies and everything else, by central differences
+// on the DOFs it may drive. Nothing when the actor collides with nothing.
+class RepulsionAgent final : public AgentAlgorithm {
+ public:
+  RepulsionAgent(const SessionDescription& d, std::size_t actor, std::vector<std::size_t> dofs,
+                 std::vector<std::optional<double>> steps);
+  void compute(const StateData& state, Contribution& out) override;
+  const ActorCollision& collision() const { return collision_; }
+
+ private:
+  ActorCollision collision_;
+  std::vector<std::size_t> dofs_;
+  std::vector<std::string> names_;
+  std::vector<double> steps_;
+  CollisionWorkspace workspace_;
 };
 
 // A constant push on some DOFs — a disturbance in demonstrations, and the "trivial agent"

@@ -1,8 +1,11 @@
 #pragma once
 // The scene model: what a session is about. Immutable once a session starts.
 
+#include <Eigen/Geometry>
+
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -44,9 +47,21 @@ struct Goal {
   double tolerance = 0.0;
 };
 
+struct Mesh;
+
+// A rigid triangulated body: static environment (no actor), or carried by an actor, its mesh
+// then in the actor's frame. The mesh is immutable and shared by every copy of the model.
+struct Body {
+  std::string name;
+  std::string actor;  // empty: static, mesh in the world frame
+  std::shared_ptr<const Mesh> mesh;
+  bool allow_non_manifold = false;
+};
+
 struct SceneModel {
   std::vector<Actor> actors;
   std::vector<Target> targets;
+  std::vector<Body> bodies;
 
   std::optional<std::size_t> actor_index(std::string_view actor) const;
   std::optional<std::size_t> target_index(std::string_view target) const;
@@ -65,6 +80,11 @@ struct AgentSpec {
   bool paused = false;
   std::string params;  // kind-specific parameters as YAML flow text ("{}" when none)
 };
+
+// The pose of an actor's frame from its root DOFs: translation from those named x, y, z,
+// rotation R = Rz(yaw) Ry(pitch) Rx(roll) from roll, pitch, yaw (theta is another name for
+// yaw). DOFs the actor does not have count as zero.
+Eigen::Isometry3d root_pose(const Actor& actor, const std::vector<double>& q);
 
 // Wraps an angle to (-pi, pi].
 double wrap_angle(double radians);

@@ -48,7 +48,9 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-Scenario parse_scenario(const std::string& yaml_text, const std::string& source);
+// Mesh files named in the scenario are found relative to `base_dir`.
+Scenario parse_scenario(const std::string& yaml_text, const std::string& source,
+                        const std::filesystem::path& base_dir = ".");
 Scenario load_scenario(const std::filesystem::path& file);
 
 // The scenario the main job runs when none is given.
