@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "dmu/core/agents.hpp"
+#include "dmu/core/geometry.hpp"
 
 namespace dmu {
 
@@ -51,7 +52,12 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
       const auto index = static_cast<std::size_t>(it - d.agents.begin());
       try {
         auto algorithm = make_agent(d, index);
-        log("joined session " + d.session_id + " of scenario '" + d.scenario + "'");
+        std::size_t triangles = 0;
+        for (const auto& body : d.model.bodies) triangles += body.mesh->triangle_count();
+        log("joined session " + d.session_id + " of scenario '" + d.scenario + "'" +
+            (d.model.bodies.empty() ? std::string()
+                                    : " (" + std::to_string(d.model.bodies.size()) + " bodies, " +
+                                          std::to_string(triangles) + " triangles)"));
         bound = Bound{std::move(d), index, std::move(algorithm)};
         ++local.sessions;
         status.health = AgentHealth::Working;

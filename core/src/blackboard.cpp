@@ -182,7 +182,7 @@ SubmitResult Blackboard::submit(const Contribution& c) {
                   "tick " + std::to_string(c.tick) + " > current " + std::to_string(tick_));
   if (!alive_[agent]) return refuse(Refusal::AgentLost, "agent '" + spec.id + "'");
   if (!c.origin.empty() && !origin_[agent].empty() && c.origin != origin_[agent])
-    return refuse(Refusal::WrongOrigin, "agent '" + spec.id + "' from " + c.origin);
+    return refuse(Refusal::WrongOrigin, "agent '" + spec.id + "' from a previous process");
   if (spec.paused) return refuse(Refusal::Paused, "agent '" + spec.id + "'");
   if (!due(agent, tick_)) return refuse(Refusal::NotDue, "rate " + std::to_string(spec.rate));
   if (pending_[agent]) return refuse(Refusal::Duplicate, "tick " + std::to_string(c.tick));

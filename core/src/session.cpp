@@ -1,8 +1,11 @@
 #include "dmu/core/session.hpp"
 
+#include "dmu/core/scene_collision.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <algorithm>
+#include <charconv>
 #include <fstream>
 #include <iomanip>
 #include <numbers>
@@ -77,10 +80,13 @@ struct Session::Impl {
   std::vector<ControlData> pending_controls;
   std::array<std::uint64_t, kRefusalCount> logged_refusals{};
   std::ofstream trajectory;
+  std::string row;
   std::ofstream events;
   Clock::time_point last_flush = Clock::now();
   bool stop_now = false;
   Clock::time_point first_tick{};
+  // The goal counts only collision-free when the goal actor has geometry.
+  std::optional<ActorCollision> goal_collision;
   Clock::time_point state_published{};
   std::vector<float> latencies_us;  // a sample per accepted contribution
 
@@ -116,16 +122,20 @@ struct Session::Impl {
   }
 
   // One row per tick: the configuration at that tick and the agents whose contributions
-  // produced it. %.17g round-trips doubles, so identical runs give identical bytes.
+  // produced it.
   void write_row(std::uint64_t tick, const std::vector<std::size_t>& contributors) {
     if (!trajectory.is_open()) return;
-    char buf[40];
-    trajectory << tick;
+    row.clear();
+    row += std::to_string(tick);
+    char buf[32];
     for (const auto& q : bb.configuration())
       for (double v : q) {
-        std::snprintf(buf, sizeof buf, ",%.17g", v);
-        trajectory << buf;
+        // Shortest text that reads back to the same double: identical runs, identical bytes.
+        const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;
+        row += ',';
+        row.append(buf, end);
       }
+    trajectory << row;
     trajectory << ',';
     for (std::size_t i = 0; i < contributors.size(); ++i)
       trajectory << (i ? ";" : "") << bb.agents()[contributors[i]].id;
@@ -172,6 +182,9 @@ struct Session::Impl {
         return;
       }
       reports[*i].host = st.host;
+      // An agent counts from the moment it has bound to the session (Working): before that
+      // it may still be receiving the scene's geometry.
+      if (st.health != AgentHealth::Working) return;
       if (bb.alive(*i) && st.origin != bb.origin(*i)) {
         // Another process now speaks for this agent (a restart while the old one still
         // lives, or a partition): the newest wins, the old one's contributions are refused.
@@ -353,10 +366,18 @@ struct Session::Impl {
       if (!sc.goal) return std::nullopt;
       return goal_distance(bb.model(), bb.configuration(), *sc.goal);
     };
+    if (sc.goal) {
+      goal_collision.emplace(bb.model(), *bb.model().actor_index(sc.goal->actor));
+      if (!goal_collision->has_geometry()) goal_collision.reset();
+    }
+    auto reached = [&](double dist) {
+      if (dist > sc.goal->tolerance) return false;
+      return !goal_collision || !goal_collision->evaluate(bb.configuration()).colliding();
+    };
     write_row(bb.tick(), {});
     if (auto dist = distance()) {
       progress(*dist);
-      if (*dist <= sc.goal->tolerance) return finish(StopReason::TargetReached, started);
+      if (reached(*dist)) return finish(StopReason::TargetReached, started);
     }
 
     const auto period = to_duration(sc.timing.tick_period);
@@ -417,7 +438,7 @@ struct Session::Impl {
       const auto dist = distance();
       if (dist) {
         progress(*dist);
-        if (*dist <= sc.goal->tolerance) return finish(StopReason::TargetReached, started);
+        if (reached(*dist)) return finish(StopReason::TargetReached, started);
         if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
       } else {
         if (bb.configuration() != previous) {
@@ -445,6 +466,11 @@ struct Session::Impl {
     if (s.scenario_.goal)
       result.goal_distance = goal_distance(bb.model(), bb.configuration(), *s.scenario_.goal);
     result.final_configuration = bb.configuration();
+    if (goal_collision) {
+      const auto c = goal_collision->evaluate(bb.configuration());
+      result.collision_length = c.length;
+      result.crossing_pairs = c.crossing_pairs;
+    }
     result.wall_seconds = seconds_since(started);
     if (first_tick != Clock::time_point{}) result.tick_seconds = seconds_since(first_tick);
     if (!latencies_us.empty()) {
@@ -497,6 +523,9 @@ struct Session::Impl {
       out << "latency_p50_us: " << *result.latency_p50_us << "\n"
           << "latency_p99_us: " << *result.latency_p99_us << "\n";
     if (result.goal_distance) out << "goal_distance: " << *result.goal_distance << "\n";
+    if (result.collision_length)
+      out << "collision_length: " << *result.collision_length << "\n"
+          << "crossing_pairs: " << result.crossing_pairs << "\n";
     out << "accepted_contributions: " << result.accepted << "\n"
         << "refused:\n";
     for (std::size_t r = 0; r < kRefusalCount; ++r)
@@ -532,6 +561,13 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
     os << " (distance to '" << scenario.goal->target << "' " << std::setprecision(4)
        << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m)";
   os << "\n";
+  if (r.collision_length) {
+    if (r.crossing_pairs == 0)
+      os << "collision: none (" << scenario.goal->actor << " against the scene)\n";
+    else
+      os << "collision: " << std::setprecision(4) << *r.collision_length << " m of intersection line, "
+         << r.crossing_pairs << " crossing triangle pairs\n";
+  }
   os << std::fixed << std::setprecision(3) << "time:    " << r.wall_seconds << " s in all, "
      << r.tick_seconds << " s ticking";
   if (r.tick_seconds > 0)

@@ -1,5 +1,9 @@
 #include "dmu/dds/convert.hpp"
 
+#include <algorithm>
+
+#include "dmu/core/geometry.hpp"
+
 namespace dmu::dds {
 
 msg::SceneDescription to_msg(const SessionDescription& d) {
@@ -43,6 +47,16 @@ msg::SceneDescription to_msg(const SessionDescription& d) {
     am.params(a.params);
     m.agents().push_back(am);
   }
+  for (const auto& b : d.model.bodies) {
+    msg::BodyDesc bm;
+    bm.name(b.name);
+    bm.actor(b.actor);
+    bm.allow_non_manifold(b.allow_non_manifold);
+    bm.vertex_count(static_cast<std::uint32_t>(b.mesh->vertices.size()));
+    bm.triangle_count(static_cast<std::uint32_t>(b.mesh->triangles.size()));
+    m.bodies().push_back(bm);
+  }
+  m.geometry_chunks(static_cast<std::uint32_t>(geometry_chunk_count(d)));
   if (d.goal) {
     m.goal().actor(d.goal->actor);
     m.goal().target(d.goal->target);
@@ -73,7 +87,109 @@ SessionDescription from_msg(const msg::SceneDescription& m) {
         AgentSpec{am.id(), am.kind(), am.actor(), am.dofs(), am.rate(), am.paused(), am.params()});
   if (!m.goal().actor().empty())
     d.goal = Goal{m.goal().actor(), m.goal().target(), m.goal().tolerance()};
+  for (const auto& bm : m.bodies())
+    d.model.bodies.push_back(Body{bm.name(), bm.actor(), nullptr, bm.allow_non_manifold()});
   return d;
+}
+
+namespace {
+std::size_t per_vertex_chunk(std::size_t max_bytes) {
+  return std::max<std::size_t>(1, max_bytes / (3 * sizeof(double)));
+}
+std::size_t per_triangle_chunk(std::size_t max_bytes) {
+  return std::max<std::size_t>(1, max_bytes / (3 * sizeof(std::uint32_t)));
+}
+}  // namespace
+
+std::size_t geometry_chunk_count(const SessionDescription& d, std::size_t max_bytes) {
+  const std::size_t pv = per_vertex_chunk(max_bytes), pt = per_triangle_chunk(max_bytes);
+  std::size_t n = 0;
+  for (const auto& b : d.model.bodies)
+    n += (b.mesh->vertices.size() + pv - 1) / pv + (b.mesh->triangles.size() + pt - 1) / pt;
+  return n;
+}
+
+std::vector<msg::GeometryChunk> geometry_chunks(const SessionDescription& d, std::size_t max_bytes) {
+  std::vector<msg::GeometryChunk> out;
+  const std::size_t per_vertex = per_vertex_chunk(max_bytes);
+  const std::size_t per_triangle = per_triangle_chunk(max_bytes);
+  for (std::size_t b = 0; b < d.model.bodies.size(); ++b) {
+    const Mesh& mesh = *d.model.bodies[b].mesh;
+    for (std::size_t first = 0; first < mesh.vertices.size(); first += per_vertex) {
+      msg::GeometryChunk c;
+      c.session_id(d.session_id);
+      c.body(static_cast<std::uint32_t>(b));
+      c.first(static_cast<std::uint32_t>(first));
+      const std::size_t n = std::min(per_vertex, mesh.vertices.size() - first);
+      c.vertices().reserve(3 * n);
+      for (std::size_t i = first; i < first + n; ++i)
+        for (int k = 0; k < 3; ++k) c.vertices().push_back(mesh.vertices[i][k]);
+      out.push_back(std::move(c));
+    }
+    for (std::size_t first = 0; first < mesh.triangles.size(); first += per_triangle) {
+      msg::GeometryChunk c;
+      c.session_id(d.session_id);
+      c.body(static_cast<std::uint32_t>(b));
+      c.first(static_cast<std::uint32_t>(first));
+      const std::size_t n = std::min(per_triangle, mesh.triangles.size() - first);
+      c.triangles().reserve(3 * n);
+      for (std::size_t i = first; i < first + n; ++i)
+        for (int k = 0; k < 3; ++k) c.triangles().push_back(mesh.triangles[i][k]);
+      out.push_back(std::move(c));
+    }
+  }
+  return out;
+}
+
+bool assemble_geometry(const msg::SceneDescription& m, const std::vector<msg::GeometryChunk>& chunks,
+                       SessionDescription& d, std::string& why) {
+  const auto& bodies = m.bodies();
+  std::vector<Mesh> meshes(bodies.size());
+  std::vector<std::size_t> vertices_seen(bodies.size(), 0), triangles_seen(bodies.size(), 0);
+  for (std::size_t b = 0; b < bodies.size(); ++b) {
+    meshes[b].vertices.resize(bodies[b].vertex_count());
+    meshes[b].triangles.resize(bodies[b].triangle_count());
+  }
+  for (const auto& c : chunks) {
+    if (c.session_id() != m.session_id()) continue;
+    if (c.body() >= bodies.size()) {
+      why = "a geometry chunk names body " + std::to_string(c.body()) + " of " +
+            std::to_string(bodies.size());
+      return false;
+    }
+    Mesh& mesh = meshes[c.body()];
+    const std::size_t nv = c.vertices().size() / 3, nt = c.triangles().size() / 3;
+    if (c.vertices().size() % 3 != 0 || c.triangles().size() % 3 != 0 || (nv > 0) == (nt > 0) ||
+        (nv > 0 && c.first() + nv > mesh.vertices.size()) ||
+        (nt > 0 && c.first() + nt > mesh.triangles.size())) {
+      why = "a geometry chunk of body '" + bodies[c.body()].name() + "' does not fit its sizes";
+      return false;
+    }
+    for (std::size_t i = 0; i < c.vertices().size() / 3; ++i)
+      mesh.vertices[c.first() + i] = Eigen::Vector3d(c.vertices()[3 * i], c.vertices()[3 * i + 1],
+                                                     c.vertices()[3 * i + 2]);
+    for (std::size_t i = 0; i < c.triangles().size() / 3; ++i)
+      mesh.triangles[c.first() + i] = {c.triangles()[3 * i], c.triangles()[3 * i + 1],
+                                       c.triangles()[3 * i + 2]};
+    vertices_seen[c.body()] += c.vertices().size() / 3;
+    triangles_seen[c.body()] += c.triangles().size() / 3;
+  }
+  for (std::size_t b = 0; b < bodies.size(); ++b) {
+    if (vertices_seen[b] != meshes[b].vertices.size() ||
+        triangles_seen[b] != meshes[b].triangles.size()) {
+      why = "body '" + bodies[b].name() + "' is incomplete";
+      return false;
+    }
+    try {
+      validate_mesh(meshes[b], "body '" + bodies[b].name() + "' from the blackboard",
+                    bodies[b].allow_non_manifold());
+    } catch (const GeometryError& e) {
+      why = e.what();
+      return false;
+    }
+    d.model.bodies.at(b).mesh = std::make_shared<const Mesh>(std::move(meshes[b]));
+  }
+  return true;
 }
 
 msg::SceneState to_msg(const StateData& s) {

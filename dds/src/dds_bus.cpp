@@ -17,6 +17,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <iostream>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -57,6 +58,7 @@ constexpr const char* kContributionTopic = "dmu/contribution";
 constexpr const char* kStatusTopic = "dmu/agent_status";
 constexpr const char* kControlTopic = "dmu/control";
 constexpr const char* kEventTopic = "dmu/events";
+constexpr const char* kGeometryTopic = "dmu/geometry";
 
 // A dead process must be noticed in about a second (Fast DDS defaults: 20 s).
 // The agent-status writer uses MANUAL_BY_TOPIC liveliness, asserted by a thread of the agent's
@@ -65,6 +67,7 @@ constexpr const char* kEventTopic = "dmu/events";
 // noticed when its participant lease ran out.
 const Duration_t kLivelinessLease{1, 0};
 constexpr auto kLivelinessAssertPeriod = std::chrono::milliseconds(200);
+constexpr int kMaxAgents = 1024;
 const Duration_t kParticipantLease{3, 0};
 const Duration_t kParticipantAnnouncement{0, 500'000'000};
 // A lost packet on a reliable topic costs one heartbeat period (default 3 s).
@@ -77,16 +80,11 @@ Key key_of(const fdds::InstanceHandle_t& h) {
   return k;
 }
 
-// The sending participant: the GUID prefix (first 12 bytes) of the writer, in hex.
+// The sending participant: the GUID prefix (first 12 bytes) of the writer, as raw bytes
+// (compared, never shown).
 std::string origin_of(const fdds::InstanceHandle_t& h) {
   const Key k = key_of(h);
-  static const char* hex = "0123456789abcdef";
-  std::string s;
-  for (std::size_t i = 0; i < 12; ++i) {
-    s += hex[k[i] >> 4];
-    s += hex[k[i] & 15];
-  }
-  return s;
+  return std::string(reinterpret_cast<const char*>(k.data()), 12);
 }
 
 // Owns a participant and everything created from it; deletes it all in the destructor.
@@ -186,10 +184,36 @@ fdds::DataReaderQos reader_qos(Durability durability, int depth, bool liveliness
                             : fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
+  // Keyed topics hold one instance per agent; Fast DDS's default of 10 would let only ten
+  // agents join.
+  q.resource_limits().max_instances = kMaxAgents;
+  q.resource_limits().max_samples_per_instance = depth;
+  q.resource_limits().max_samples = kMaxAgents * depth;
   if (liveliness) {
     q.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
     q.liveliness().lease_duration = kLivelinessLease;
   }
+  return q;
+}
+
+// Geometry: every chunk kept for late joiners, memory taken as samples come (they are large).
+fdds::DataWriterQos geometry_writer_qos() {
+  fdds::DataWriterQos q = writer_qos(Durability::TransientLocal, 1);
+  q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  q.resource_limits().max_samples = 200000;
+  q.resource_limits().max_instances = 1;
+  q.resource_limits().max_samples_per_instance = 200000;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
+  return q;
+}
+
+fdds::DataReaderQos geometry_reader_qos() {
+  fdds::DataReaderQos q = reader_qos(Durability::TransientLocal, 1);
+  q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  q.resource_limits().max_samples = 200000;
+  q.resource_limits().max_instances = 1;
+  q.resource_limits().max_samples_per_instance = 200000;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
   return q;
 }
 
@@ -211,6 +235,7 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
   fdds::DataWriter* description_writer = nullptr;
   fdds::DataWriter* state_writer = nullptr;
   fdds::DataWriter* event_writer = nullptr;
+  fdds::DataWriter* geometry_writer = nullptr;
   fdds::DataReader* contribution_reader = nullptr;
   fdds::DataReader* status_reader = nullptr;
   fdds::DataReader* control_reader = nullptr;
@@ -239,6 +264,8 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
                                writer_qos(Durability::TransientLocal, 1));
     event_writer = node.writer(node.topic<msg::EventPubSubType>(kEventTopic),
                                writer_qos(Durability::Volatile, 256));
+    geometry_writer = node.writer(node.topic<msg::GeometryChunkPubSubType>(kGeometryTopic),
+                                  geometry_writer_qos());
     contribution_reader =
         node.reader(node.topic<msg::ContributionPubSubType>(kContributionTopic),
                     reader_qos(Durability::TransientLocal, 4), this);
@@ -316,6 +343,10 @@ DdsServerBus::DdsServerBus(const DdsOptions& options) : impl_(std::make_unique<I
 DdsServerBus::~DdsServerBus() = default;
 
 void DdsServerBus::publish_description(const SessionDescription& d) {
+  // Geometry first: an agent that has the description waits for exactly these chunks.
+  for (auto& chunk : geometry_chunks(d))
+    if (!impl_->geometry_writer->write(&chunk))
+      throw std::runtime_error("cannot publish the scene geometry");
   auto m = to_msg(d);
   impl_->description_writer->write(&m);
 }
@@ -347,11 +378,19 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
   fdds::DataWriter* status_writer = nullptr;
   fdds::DataReader* description_reader = nullptr;
   fdds::DataReader* state_reader = nullptr;
+  fdds::DataReader* geometry_reader = nullptr;
 
   std::mutex mutex;
   std::condition_variable cv;
   std::optional<SessionDescription> description;
+  // A description whose geometry is still arriving, and the chunks so far.
+  std::optional<msg::SceneDescription> pending;
+  std::vector<msg::GeometryChunk> chunks;
+  std::string geometry_error;
   std::optional<StateData> state;
+  // The liveliness thread sleeps on its own condition variable: sharing `cv` would wake it on
+  // every state, one context switch per agent per tick.
+  std::condition_variable heartbeat_cv;
   bool closing = false;
   std::thread heartbeat;
 
@@ -360,7 +399,7 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
       std::lock_guard lock(mutex);
       closing = true;
     }
-    cv.notify_all();
+    heartbeat_cv.notify_all();
     if (heartbeat.joinable()) heartbeat.join();
     node.close();
   }
@@ -376,9 +415,11 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
                     reader_qos(Durability::TransientLocal, 1), this);
     state_reader = node.reader(node.topic<msg::SceneStatePubSubType>(kStateTopic),
                                reader_qos(Durability::TransientLocal, 1), this);
+    geometry_reader = node.reader(node.topic<msg::GeometryChunkPubSubType>(kGeometryTopic),
+                                  geometry_reader_qos(), this);
     heartbeat = std::thread([this] {
       std::unique_lock lock(mutex);
-      while (!cv.wait_for(lock, kLivelinessAssertPeriod, [this] { return closing; })) {
+      while (!heartbeat_cv.wait_for(lock, kLivelinessAssertPeriod, [this] { return closing; })) {
         lock.unlock();
         status_writer->assert_liveliness();
         lock.lock();
@@ -386,13 +427,43 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
     });
   }
 
+  // With the mutex held: once every chunk of the pending description is here, the complete
+  // description (meshes included) replaces the current one.
+  void try_complete() {
+    if (!pending) return;
+    std::size_t mine = 0;
+    for (const auto& c : chunks) mine += c.session_id() == pending->session_id();
+    if (mine < pending->geometry_chunks()) return;
+    SessionDescription d = from_msg(*pending);
+    std::string why;
+    if (!assemble_geometry(*pending, chunks, d, why)) {
+      if (why != geometry_error) std::cerr << "dmu: scene geometry refused: " << why << std::endl;
+      geometry_error = why;
+      return;
+    }
+    description = std::move(d);
+    pending.reset();
+    chunks.clear();
+    chunks.shrink_to_fit();
+  }
+
   void on_data_available(fdds::DataReader* reader) override {
     if (reader == description_reader) {
       take_all<msg::SceneDescription>(reader, [&](const msg::SceneDescription& m,
                                                   const fdds::SampleInfo&) {
-        auto d = from_msg(m);
         std::lock_guard lock(mutex);
-        description = std::move(d);
+        pending = m;
+        std::erase_if(chunks, [&](const msg::GeometryChunk& c) {
+          return c.session_id() != m.session_id();
+        });
+        try_complete();
+      });
+    } else if (reader == geometry_reader) {
+      take_all<msg::GeometryChunk>(reader, [&](const msg::GeometryChunk& c, const fdds::SampleInfo&) {
+        std::lock_guard lock(mutex);
+        if (pending && c.session_id() != pending->session_id()) return;  // another session's
+        chunks.push_back(c);
+        try_complete();
       });
     } else if (reader == state_reader) {
       take_all<msg::SceneState>(reader, [&](const msg::SceneState& m, const fdds::SampleInfo&) {

@@ -42,6 +42,9 @@ struct SessionResult {
   StopReason reason = StopReason::Stopped;
   std::uint64_t ticks = 0;  // ticks applied
   std::optional<double> goal_distance;
+  // The goal actor against everything else at the end, when it has geometry.
+  std::optional<double> collision_length;
+  std::size_t crossing_pairs = 0;
   Configuration final_configuration;
   double wall_seconds = 0.0;  // from start-up, agents' joining included
   double tick_seconds = 0.0;  // from the first tick to the stop

@@ -6,8 +6,21 @@
 
 namespace dmu::dds {
 
+// The description without meshes (bodies carry their sizes); geometry_chunks() is the rest.
 msg::SceneDescription to_msg(const SessionDescription& d);
+// Bodies come back without meshes: assemble_geometry() fills them in.
 SessionDescription from_msg(const msg::SceneDescription& m);
+
+// Every body's mesh cut into samples of at most about `max_bytes` each.
+inline constexpr std::size_t kGeometryChunkBytes = 1 << 19;
+std::vector<msg::GeometryChunk> geometry_chunks(const SessionDescription& d,
+                                                std::size_t max_bytes = kGeometryChunkBytes);
+std::size_t geometry_chunk_count(const SessionDescription& d,
+                                 std::size_t max_bytes = kGeometryChunkBytes);
+// Builds the meshes of `d`'s bodies from chunks of its session. Returns false, with a reason,
+// if they do not add up (a missing or inconsistent range); chunks are untrusted input.
+bool assemble_geometry(const msg::SceneDescription& m, const std::vector<msg::GeometryChunk>& chunks,
+                       SessionDescription& d, std::string& why);
 msg::SceneState to_msg(const StateData& s);
 StateData from_msg(const msg::SceneState& m);
 msg::Contribution to_msg(const Contribution& c);
