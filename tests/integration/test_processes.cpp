@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <sstream>
 
+#include "dmu/core/scenario.hpp"
+#include "dmu/core/scene_collision.hpp"
 #include "process.hpp"
 
 namespace dmu::test {
@@ -146,6 +149,72 @@ TEST_F(Processes, TerminatedAgentLeavesCleanly) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 900ms) << "a clean exit is seen before any lease runs out";
   EXPECT_EQ(b->wait_exit(10s), 0) << b->output();
   EXPECT_EQ(bb->wait_exit(120s), 0) << bb->output();
+}
+
+// The last row of a trajectory.csv as a configuration of `s`.
+Configuration last_configuration(const Scenario& s, const std::string& csv) {
+  auto end = csv.find_last_not_of('\n');
+  const auto start = csv.rfind('\n', end) + 1;
+  std::istringstream row(csv.substr(start, end - start + 1));
+  std::string cell;
+  std::getline(row, cell, ',');  // tick
+  Configuration q = s.start;
+  for (auto& actor : q)
+    for (auto& v : actor) {
+      std::getline(row, cell, ',');
+      v = std::stod(cell);
+    }
+  return q;
+}
+
+// Repulsion and attraction in their own processes free a box that starts inside an obstacle;
+// the end pose is checked collision-free here, independently of the agents. Without the
+// repulsion agent the same session ends in collision.
+TEST_F(Processes, RepulsionFreesABoxFromAnObstacle) {
+  const std::string file = std::string(DMU_TEST_SCENARIOS) + "/box-in-obstacle.yaml";
+  const Scenario s = load_scenario(file);
+  ActorCollision check(s.model, 0);
+  ASSERT_GT(check.evaluate(s.start).length, 0.0) << "the box must start in collision";
+  {
+    auto a = agent("attraction", "attraction");
+    auto r = agent("repulsion", "repulsion");
+    auto bb = blackboard("with", {file});
+    const auto code = bb->wait_exit(60s);
+    ASSERT_TRUE(code) << bb->output();
+    EXPECT_EQ(*code, 0) << bb->output();
+    EXPECT_NE(bb->output().find("collision: none"), std::string::npos) << bb->output();
+    const auto q = last_configuration(s, read_file(dir_ / "with" / "trajectory.csv"));
+    EXPECT_FALSE(check.evaluate(q).colliding());
+    EXPECT_LE(goal_distance(s.model, q, *s.goal), s.goal->tolerance);
+  }
+  {
+    std::string text = read_file(file);
+    text.erase(text.find("  - {id: repulsion"));
+    std::ofstream(dir_ / "alone.yaml") << text;
+    auto a = agent("attraction", "attraction");
+    auto bb = blackboard("without", {(dir_ / "alone.yaml").string()});
+    const auto code = bb->wait_exit(60s);
+    ASSERT_TRUE(code) << bb->output();
+    EXPECT_NE(*code, 0) << "attraction alone should not end collision-free:\n" << bb->output();
+    const auto q = last_configuration(s, read_file(dir_ / "without" / "trajectory.csv"));
+    EXPECT_TRUE(check.evaluate(q).colliding());
+  }
+}
+
+// A scene of over a million triangles reaches an agent process over DDS alone: the agent has
+// no file, and its repulsion needs the geometry before it can answer.
+TEST_F(Processes, MillionTriangleSceneReachesAnAgent) {
+  const std::string file = std::string(DMU_TEST_SCENARIOS) + "/million-triangles.yaml";
+  auto r = agent("repulsion", "repulsion");
+  auto bb = blackboard("run", {file});
+  const auto code = bb->wait_exit(120s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();  // no goal: max ticks is a normal end
+  ASSERT_TRUE(r->wait_exit(20s));
+  EXPECT_NE(r->output().find("(2 bodies, 1002012 triangles)"), std::string::npos) << r->output();
+  const std::string summary = read_file(dir_ / "run" / "summary.yaml");
+  EXPECT_NE(summary.find("id: repulsion, kind: repulsion, rate: 1, contributions: 0, late: 0"),
+            std::string::npos) << summary;
 }
 
 TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {
