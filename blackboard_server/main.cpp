@@ -8,8 +8,11 @@
 #include <csignal>
 #include <ctime>
 #include <iostream>
+#include <fstream>
+#include <iterator>
 #include <random>
 
+#include "dmu/core/ompl_import.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/session.hpp"
 #include "dmu/dds/dds_bus.hpp"
@@ -51,6 +54,8 @@ int main(int argc, char** argv) {
   std::string session_id;
   std::string mode;
   bool print_agents = false;
+  bool print_scenario = false;
+  std::string from_ompl;
   bool check_only = false;
   bool quiet = false;
   double progress = 1.0;
@@ -68,6 +73,11 @@ int main(int argc, char** argv) {
   app.add_flag("--print-agents", print_agents,
                "print 'KIND ID' for each agent of the scenario and exit (for launch scripts)");
   app.add_flag("--check", check_only, "validate the scenario and exit");
+  app.add_option("--from-ompl", from_ompl,
+                 "build the scenario from an OMPL.app problem (.cfg with robot, world, start, goal)")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--print-scenario", print_scenario,
+               "print the scenario as YAML and exit (with --from-ompl: to save and edit it)");
   app.add_flag("-q,--quiet", quiet, "print only the summary");
   app.add_option("--tick-period", tick_period, "override the scenario's realtime tick period (s)")
       ->check(CLI::Range(1e-4, 60.0));
@@ -77,8 +87,26 @@ int main(int argc, char** argv) {
 
   dmu::Scenario scenario;
   try {
-    scenario = scenario_file.empty() ? dmu::parse_scenario(dmu::builtin_scenario_text(), "<built-in>")
-                                     : dmu::load_scenario(scenario_file);
+    if (!from_ompl.empty() && !scenario_file.empty()) {
+      std::cerr << "dmu-blackboard: give a scenario file or --from-ompl, not both\n";
+      return 1;
+    }
+    std::string text;
+    if (!from_ompl.empty()) {
+      text = dmu::scenario_from_ompl_cfg(from_ompl);
+      scenario = dmu::parse_scenario(text, from_ompl);
+    } else if (scenario_file.empty()) {
+      text = dmu::builtin_scenario_text();
+      scenario = dmu::parse_scenario(text, "<built-in>");
+    } else {
+      std::ifstream in(scenario_file);
+      text.assign(std::istreambuf_iterator<char>(in), {});
+      scenario = dmu::load_scenario(scenario_file);
+    }
+    if (print_scenario) {
+      std::cout << text;
+      return 0;
+    }
   } catch (const dmu::ScenarioError& e) {
     std::cerr << "dmu-blackboard: " << e.what() << "\n";
     return 1;

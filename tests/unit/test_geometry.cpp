@@ -5,6 +5,9 @@
 
 #include "dmu/core/collision.hpp"
 #include "dmu/core/geometry.hpp"
+#include "dmu/core/ompl_import.hpp"
+#include "dmu/core/scenario.hpp"
+#include "dmu/core/scene_collision.hpp"
 
 namespace dmu {
 namespace {
@@ -93,6 +96,33 @@ TEST(Geometry, OmplBenchmarkScenesLoad) {
     ++loaded;
   }
   EXPECT_EQ(loaded, 10);
+}
+
+// Each OMPL problem becomes a scenario whose robot is a 6-DOF actor; its start pose is
+// collision-free under the line-length criterion, as a planner's start must be.
+TEST(Geometry, OmplProblemsBecomeScenarios) {
+  const fs::path dir = DMU_OMPL_DIR;
+  if (!fs::exists(dir)) GTEST_SKIP() << "no OMPL scenes at " << dir;
+  int problems = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".cfg") continue;
+    SCOPED_TRACE(entry.path().string());
+    const Scenario s = parse_scenario(scenario_from_ompl_cfg(entry.path()), entry.path().string());
+    ASSERT_EQ(s.model.actors.size(), 1u);
+    EXPECT_EQ(s.model.actors[0].dofs.size(), 6u);
+    ASSERT_EQ(s.model.bodies.size(), 2u);
+    ActorCollision c(s.model, 0);
+    EXPECT_FALSE(c.evaluate(s.start).colliding());
+    ++problems;
+  }
+  EXPECT_EQ(problems, 5);
+  try {
+    std::ofstream(fs::temp_directory_path() / "dmu-bad.cfg") << "[problem]\nrobot = r.dae\n";
+    scenario_from_ompl_cfg(fs::temp_directory_path() / "dmu-bad.cfg");
+    FAIL();
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("has no"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
