@@ -107,21 +107,22 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
         break;
       }
     }
-    last = s;
-    if (!s->running) {
+    last.emplace(std::move(*s));
+    const StateData& st = *last;
+    if (!st.running) {
       if (options.exit_when_session_stops) {
-        log("session " + s->session_id + " stopped at tick " + std::to_string(s->tick));
+        log("session " + st.session_id + " stopped at tick " + std::to_string(st.tick));
         break;
       }
       continue;
     }
-    if (std::find(s->due.begin(), s->due.end(), bound->index) == s->due.end()) continue;
+    if (std::find(st.due.begin(), st.due.end(), bound->index) == st.due.end()) continue;
     Contribution c;
     c.agent_id = options.id;
-    c.session_id = s->session_id;
-    c.tick = s->tick;
+    c.session_id = st.session_id;
+    c.tick = st.tick;
     c.actor = bound->description.agents[bound->index].actor;
-    bound->algorithm->compute(*s, c);
+    bound->algorithm->compute(st, c);
     bus.publish(c);
     ++local.contributions;
   }

@@ -123,6 +123,9 @@ Blackboard::Blackboard(SceneModel model, Configuration start, std::vector<AgentS
   alive_.assign(agents_.size(), false);
   origin_.resize(agents_.size());
   pending_.resize(agents_.size());
+  answered_.assign(agents_.size(), false);
+  for (std::size_t i = 0; i < agents_.size(); ++i)
+    pending_[i].delta.assign(model_.actors[agent_actor_[i]].dofs.size(), 0.0);
 }
 
 std::optional<std::size_t> Blackboard::agent_index(std::string_view id) const {
@@ -185,25 +188,26 @@ SubmitResult Blackboard::submit(const Contribution& c) {
     return refuse(Refusal::WrongOrigin, "agent '" + spec.id + "' from a previous process");
   if (spec.paused) return refuse(Refusal::Paused, "agent '" + spec.id + "'");
   if (!due(agent, tick_)) return refuse(Refusal::NotDue, "rate " + std::to_string(spec.rate));
-  if (pending_[agent]) return refuse(Refusal::Duplicate, "tick " + std::to_string(c.tick));
+  if (answered_[agent]) return refuse(Refusal::Duplicate, "tick " + std::to_string(c.tick));
 
   const std::size_t actor_index = agent_actor_[agent];
   const Actor& actor = model_.actors[actor_index];
   if (c.actor != actor.name)
     return refuse(Refusal::WrongActor, "'" + c.actor + "' instead of '" + actor.name + "'");
-  std::vector<double> delta(actor.dofs.size(), 0.0);
-  std::vector<bool> seen(actor.dofs.size(), false);
+  seen_.assign(actor.dofs.size(), false);
   for (const auto& [name, value] : c.deltas) {
     const auto di = actor.dof_index(name);
     if (!di) return refuse(Refusal::UnknownDof, "'" + name + "' of actor '" + actor.name + "'");
-    if (seen[*di]) return refuse(Refusal::DuplicateDof, "'" + name + "'");
+    if (seen_[*di]) return refuse(Refusal::DuplicateDof, "'" + name + "'");
     if (!agent_may_drive_[agent][*di])
       return refuse(Refusal::ForbiddenDof, "'" + name + "' for agent '" + spec.id + "'");
-    seen[*di] = true;
-    delta[*di] = value;
+    seen_[*di] = true;
   }
+  std::vector<double>& delta = pending_[agent].delta;
+  std::fill(delta.begin(), delta.end(), 0.0);
+  for (const auto& [name, value] : c.deltas) delta[*actor.dof_index(name)] = value;
   normalise(actor, delta, params_.delta_pos, params_.delta_or);
-  pending_[agent] = Pending{std::move(delta)};
+  answered_[agent] = true;
   ++accepted_;
   return {};
 }
@@ -226,12 +230,16 @@ StepReport Blackboard::step() {
   // Sum in agent-id order (agents_ is sorted), never in arrival order: floating-point
   // addition is not associative, and lockstep runs must be bit-identical.
   for (std::size_t i = 0; i < agents_.size(); ++i) {
-    if (!pending_[i]) continue;
+    if (!answered_[i]) continue;
     auto& q = q_[agent_actor_[i]];
-    const auto& delta = pending_[i]->delta;
-    for (std::size_t d = 0; d < q.size(); ++d) q[d] += delta[d];
-    report.contributors.push_back(i);
-    pending_[i].reset();
+    const auto& delta = pending_[i].delta;
+    bool moves = false;
+    for (std::size_t d = 0; d < q.size(); ++d) {
+      q[d] += delta[d];
+      moves = moves || delta[d] != 0.0;
+    }
+    if (moves) report.contributors.push_back(i);
+    answered_[i] = false;
   }
   for (std::size_t a = 0; a < q_.size(); ++a) clamp(a, q_[a], &report.clamped);
   ++tick_;
@@ -242,7 +250,7 @@ bool Blackboard::set_paused(std::string_view agent, bool paused) {
   const auto i = agent_index(agent);
   if (!i) return false;
   agents_[*i].paused = paused;
-  if (paused) pending_[*i].reset();
+  if (paused) answered_[*i] = false;
   return true;
 }
 
@@ -264,7 +272,7 @@ void Blackboard::set_deltas(double delta_pos, double delta_or) {
 void Blackboard::set_alive(std::size_t agent, bool alive) {
   assert(agent < agents_.size());
   alive_[agent] = alive;
-  if (!alive) pending_[agent].reset();
+  if (!alive) answered_[agent] = false;
 }
 
 void Blackboard::set_origin(std::size_t agent, std::string origin) {

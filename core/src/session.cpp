@@ -278,13 +278,18 @@ struct Session::Impl {
     pending_controls.clear();
   }
 
-  StateData state(bool running) const {
-    StateData st;
+  // The state to publish, rebuilt in place every tick (its buffers are reused).
+  StateData current;
+  const StateData& state(bool running) {
+    StateData& st = current;
     st.session_id = s.options_.session_id;
     st.tick = bb.tick();
-    st.q = bb.configuration();
+    st.q.resize(bb.configuration().size());
+    for (std::size_t a = 0; a < st.q.size(); ++a) st.q[a].assign(bb.configuration()[a].begin(), bb.configuration()[a].end());
+    st.due.clear();
     if (running)
-      for (auto i : bb.due_agents()) st.due.push_back(static_cast<std::uint16_t>(i));
+      for (std::size_t i = 0; i < bb.agents().size(); ++i)
+        if (bb.due(i, bb.tick())) st.due.push_back(static_cast<std::uint16_t>(i));
     st.delta_pos = bb.delta_pos();
     st.delta_or = bb.delta_or();
     st.running = running;
@@ -401,7 +406,7 @@ struct Session::Impl {
         }
       }
       apply_controls();
-      const StateData st = state(true);
+      const StateData& st = state(true);
       state_published = Clock::now();
       s.bus_.publish_state(st);
       if (sc.mode == Mode::Lockstep) {

@@ -194,15 +194,20 @@ bool assemble_geometry(const msg::SceneDescription& m, const std::vector<msg::Ge
 
 msg::SceneState to_msg(const StateData& s) {
   msg::SceneState m;
-  m.session_id(s.session_id);
+  fill_msg(s, m);
+  return m;
+}
+
+void fill_msg(const StateData& s, msg::SceneState& m) {
+  if (m.session_id() != s.session_id) m.session_id(s.session_id);
   m.tick(s.tick);
   m.actors().resize(s.q.size());
-  for (std::size_t a = 0; a < s.q.size(); ++a) m.actors()[a].q(s.q[a]);
-  m.due(s.due);
+  for (std::size_t a = 0; a < s.q.size(); ++a)
+    m.actors()[a].q().assign(s.q[a].begin(), s.q[a].end());
+  m.due().assign(s.due.begin(), s.due.end());
   m.delta_pos(s.delta_pos);
   m.delta_or(s.delta_or);
   m.running(s.running);
-  return m;
 }
 
 StateData from_msg(const msg::SceneState& m) {

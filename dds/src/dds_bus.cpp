@@ -243,6 +243,7 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
   std::mutex mutex;
   std::condition_variable cv;
   std::deque<ServerInput> inbox;
+  msg::SceneState state_msg;  // reused tick after tick
   // Liveliness arrives per writer; map status writers to agents, and remember the writer of
   // each agent's current incarnation so that the loss of an old one is not taken as its death.
   std::map<Key, AgentStatusData> status_by_writer;
@@ -352,8 +353,8 @@ void DdsServerBus::publish_description(const SessionDescription& d) {
 }
 
 void DdsServerBus::publish_state(const StateData& s) {
-  auto m = to_msg(s);
-  impl_->state_writer->write(&m);
+  fill_msg(s, impl_->state_msg);
+  impl_->state_writer->write(&impl_->state_msg);
 }
 
 void DdsServerBus::publish_event(const EventData& e) {

@@ -96,7 +96,7 @@ class Blackboard {
   // Working (not paused), alive and tick % rate == 0.
   bool due(std::size_t agent, std::uint64_t tick) const;
   std::vector<std::size_t> due_agents() const;
-  bool answered(std::size_t agent) const { return pending_[agent].has_value(); }
+  bool answered(std::size_t agent) const { return answered_[agent]; }
 
   SubmitResult submit(const Contribution& c);
   // Applies the accepted contributions of the current tick and advances to the next.
@@ -131,7 +131,9 @@ class Blackboard {
   std::vector<std::vector<bool>> agent_may_drive_;  // per agent, per DOF of its actor
   std::vector<bool> alive_;
   std::vector<std::string> origin_;
-  std::vector<std::optional<Pending>> pending_;
+  std::vector<Pending> pending_;  // per agent; `answered_` says which hold this tick's answer
+  std::vector<bool> answered_;
+  std::vector<bool> seen_;       // scratch for submit()
   BlackboardParams params_;
   std::uint64_t tick_ = 0;
   std::array<std::uint64_t, kRefusalCount> refusals_{};

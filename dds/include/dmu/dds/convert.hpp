@@ -22,6 +22,8 @@ std::size_t geometry_chunk_count(const SessionDescription& d,
 bool assemble_geometry(const msg::SceneDescription& m, const std::vector<msg::GeometryChunk>& chunks,
                        SessionDescription& d, std::string& why);
 msg::SceneState to_msg(const StateData& s);
+// The same into an existing message, reusing its buffers.
+void fill_msg(const StateData& s, msg::SceneState& m);
 StateData from_msg(const msg::SceneState& m);
 msg::Contribution to_msg(const Contribution& c);
 Contribution from_msg(const msg::Contribution& m);
