@@ -2,9 +2,9 @@
 // contribution whenever the blackboard lists it as due, publishes it, and stops on SIGINT /
 // SIGTERM or when the session ends.
 
-#include <CLI/CLI.hpp>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
 #include <iostream>
@@ -15,15 +15,19 @@
 
 namespace {
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
+extern "C" void on_signal(int) {
+  g_stop.store(true);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string kinds;
   for (const auto& k : dmu::agent_kinds()) kinds += (kinds.empty() ? "" : ", ") + k;
-  CLI::App app{"dmu-agent: one elementary agent of dmu-agents. Its parameters come from the\n"
-               "scenario the blackboard publishes; the process only needs its kind and id.\n"
-               "Kinds: " + kinds};
+  CLI::App app{
+      "dmu-agent: one elementary agent of dmu-agents. Its parameters come from the\n"
+      "scenario the blackboard publishes; the process only needs its kind and id.\n"
+      "Kinds: " +
+      kinds};
   std::string kind;
   std::string id;
   int domain = -1;
@@ -34,7 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--id", id, "agent id, as in the scenario (default: the kind)");
   app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
-  app.add_option("--transport", transport, "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
+  app.add_option(
+         "--transport", transport,
+         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
       ->check(CLI::IsMember({"udp", "shm", "builtin"}));
   app.add_flag("--linger", linger, "stay for the next session instead of exiting when one ends");
   app.add_flag("-q,--quiet", quiet, "print errors only");

@@ -2,13 +2,12 @@
 // agents by activity rate, arbitrates their contributions and publishes the state over DDS.
 
 #include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <ctime>
-#include <iostream>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <random>
 
@@ -20,7 +19,9 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
+extern "C" void on_signal(int) {
+  g_stop.store(true);
+}
 
 std::string new_session_id() {
   std::random_device rd;
@@ -63,7 +64,9 @@ int main(int argc, char** argv) {
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
   app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
-  app.add_option("--transport", transport, "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
+  app.add_option(
+         "--transport", transport,
+         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
       ->check(CLI::IsMember({"udp", "shm", "builtin"}));
   app.add_option("--results", results,
                  "results folder (default: results/<scenario>-<date>-<session>)");
@@ -73,8 +76,9 @@ int main(int argc, char** argv) {
   app.add_flag("--print-agents", print_agents,
                "print 'KIND ID' for each agent of the scenario and exit (for launch scripts)");
   app.add_flag("--check", check_only, "validate the scenario and exit");
-  app.add_option("--from-ompl", from_ompl,
-                 "build the scenario from an OMPL.app problem (.cfg with robot, world, start, goal)")
+  app.add_option(
+         "--from-ompl", from_ompl,
+         "build the scenario from an OMPL.app problem (.cfg with robot, world, start, goal)")
       ->check(CLI::ExistingFile);
   app.add_flag("--print-scenario", print_scenario,
                "print the scenario as YAML and exit (with --from-ompl: to save and edit it)");

@@ -25,8 +25,8 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
   auto log = [&](const std::string& line) {
     if (options.log) *options.log << "dmu-agent " << options.id << ": " << line << std::endl;
   };
-  AgentStatusData status{options.id, options.kind, options.host, options.pid,
-                         AgentHealth::Starting, "", ""};
+  AgentStatusData status{
+      options.id, options.kind, options.host, options.pid, AgentHealth::Starting, "", ""};
   bus.announce(status);
 
   std::optional<Bound> bound;

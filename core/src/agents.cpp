@@ -31,7 +31,8 @@ double param_number(const AgentSpec& spec, const YAML::Node& n, const std::strin
   } catch (const YAML::Exception&) {
     throw AgentConfigError("agent '" + spec.id + "': " + key + " must be a number");
   }
-  if (!std::isfinite(v)) throw AgentConfigError("agent '" + spec.id + "': " + key + " must be finite");
+  if (!std::isfinite(v))
+    throw AgentConfigError("agent '" + spec.id + "': " + key + " must be finite");
   return v;
 }
 
@@ -79,8 +80,9 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
   p.theta = driven("theta");
   if (!p.theta && (p.theta = driven("yaw"))) p.heading = "yaw";
   if (!p.x && !p.y && !p.z && !p.theta)
-    throw AgentConfigError("agent '" + spec.id +
-                           "' (attraction) drives none of the DOFs x, y, z, theta/yaw of its actor");
+    throw AgentConfigError(
+        "agent '" + spec.id +
+        "' (attraction) drives none of the DOFs x, y, z, theta/yaw of its actor");
   const bool has_position = actor.dof_index("x") || actor.dof_index("y") || actor.dof_index("z");
   if (!has_position || (p.theta && !(actor.dof_index("x") && actor.dof_index("y"))))
     throw AgentConfigError("agent '" + spec.id + "' (attraction): actor '" + actor.name +
@@ -104,7 +106,8 @@ std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, cons
   std::optional<double> step_t, step_r;
   if (params["step_translation"]) {
     step_t = param_number(spec, params["step_translation"], "step_translation");
-    if (*step_t <= 0) throw AgentConfigError("agent '" + spec.id + "': step_translation must be > 0");
+    if (*step_t <= 0)
+      throw AgentConfigError("agent '" + spec.id + "': step_translation must be > 0");
   }
   if (params["step_rotation"]) {
     step_r = param_number(spec, params["step_rotation"], "step_rotation") * std::numbers::pi / 180;
@@ -130,7 +133,8 @@ std::unique_ptr<AgentAlgorithm> make_constant(const SessionDescription& d, const
   check_keys(spec, params, {"delta"});
   const YAML::Node delta = params["delta"];
   if (!delta || !delta.IsMap() || delta.size() == 0)
-    throw AgentConfigError("agent '" + spec.id + "' (constant): params.delta must map DOFs to values");
+    throw AgentConfigError("agent '" + spec.id +
+                           "' (constant): params.delta must map DOFs to values");
   std::vector<std::pair<std::string, double>> out;
   for (const auto& kv : delta) {
     const auto dof = kv.first.as<std::string>();
@@ -200,6 +204,8 @@ void RepulsionAgent::compute(const StateData& state, Contribution& out) {
     if (g.gradient[k] != 0.0) out.deltas.emplace_back(names_[k], -g.gradient[k]);
 }
 
-void ConstantAgent::compute(const StateData&, Contribution& out) { out.deltas = delta_; }
+void ConstantAgent::compute(const StateData&, Contribution& out) {
+  out.deltas = delta_;
+}
 
 }  // namespace dmu

@@ -9,28 +9,45 @@ namespace dmu {
 
 std::string_view to_string(Refusal r) {
   switch (r) {
-    case Refusal::NonFinite: return "non-finite value";
-    case Refusal::UnknownAgent: return "unknown agent";
-    case Refusal::WrongSession: return "wrong session";
-    case Refusal::WrongActor: return "actor not the agent's";
-    case Refusal::UnknownDof: return "unknown DOF";
-    case Refusal::DuplicateDof: return "duplicate DOF";
-    case Refusal::ForbiddenDof: return "DOF the agent may not drive";
-    case Refusal::StaleTick: return "stale tick";
-    case Refusal::FutureTick: return "future tick";
-    case Refusal::Oversize: return "oversize sequence";
-    case Refusal::Paused: return "paused agent";
-    case Refusal::NotDue: return "agent not due at this tick";
-    case Refusal::Duplicate: return "second contribution for the tick";
-    case Refusal::AgentLost: return "agent not alive";
-    case Refusal::WrongOrigin: return "sent by another process than the agent's";
+    case Refusal::NonFinite:
+      return "non-finite value";
+    case Refusal::UnknownAgent:
+      return "unknown agent";
+    case Refusal::WrongSession:
+      return "wrong session";
+    case Refusal::WrongActor:
+      return "actor not the agent's";
+    case Refusal::UnknownDof:
+      return "unknown DOF";
+    case Refusal::DuplicateDof:
+      return "duplicate DOF";
+    case Refusal::ForbiddenDof:
+      return "DOF the agent may not drive";
+    case Refusal::StaleTick:
+      return "stale tick";
+    case Refusal::FutureTick:
+      return "future tick";
+    case Refusal::Oversize:
+      return "oversize sequence";
+    case Refusal::Paused:
+      return "paused agent";
+    case Refusal::NotDue:
+      return "agent not due at this tick";
+    case Refusal::Duplicate:
+      return "second contribution for the tick";
+    case Refusal::AgentLost:
+      return "agent not alive";
+    case Refusal::WrongOrigin:
+      return "sent by another process than the agent's";
   }
   return "?";
 }
 
 namespace {
 
-bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+bool finite_positive(double v) {
+  return std::isfinite(v) && v > 0.0;
+}
 
 // Scales the entries of `v` selected by `pick` to Euclidean length `length`.
 template <class Pick>
@@ -53,13 +70,13 @@ void scale_part(std::vector<double>& v, Pick pick, double length) {
 
 }  // namespace
 
-void normalise(const Actor& actor, std::vector<double>& delta, double delta_pos,
-               double delta_or) {
+void normalise(const Actor& actor, std::vector<double>& delta, double delta_pos, double delta_or) {
   assert(delta.size() == actor.dofs.size());
-  scale_part(delta, [&](std::size_t i) { return actor.dofs[i].kind == DofKind::Translational; },
-             delta_pos);
-  scale_part(delta, [&](std::size_t i) { return actor.dofs[i].kind == DofKind::Rotational; },
-             delta_or);
+  scale_part(
+      delta, [&](std::size_t i) { return actor.dofs[i].kind == DofKind::Translational; },
+      delta_pos);
+  scale_part(
+      delta, [&](std::size_t i) { return actor.dofs[i].kind == DofKind::Rotational; }, delta_or);
 }
 
 Blackboard::Blackboard(SceneModel model, Configuration start, std::vector<AgentSpec> agents,
@@ -88,8 +105,8 @@ Blackboard::Blackboard(SceneModel model, Configuration start, std::vector<AgentS
       if (dof.continuous) {
         q_[a][d] = wrap_angle(v);
       } else if (v < dof.lower || v > dof.upper) {
-        throw std::invalid_argument("start value " + std::to_string(v) + " of " + actor.name +
-                                    "." + dof.name + " is outside its limits [" +
+        throw std::invalid_argument("start value " + std::to_string(v) + " of " + actor.name + "." +
+                                    dof.name + " is outside its limits [" +
                                     std::to_string(dof.lower) + ", " + std::to_string(dof.upper) +
                                     "]");
       }
@@ -106,8 +123,8 @@ Blackboard::Blackboard(SceneModel model, Configuration start, std::vector<AgentS
       throw std::invalid_argument("agent '" + spec.id + "' has rate 0 (must be >= 1)");
     const auto ai = model_.actor_index(spec.actor);
     if (!ai)
-      throw std::invalid_argument("agent '" + spec.id + "' drives unknown actor '" +
-                                  spec.actor + "'");
+      throw std::invalid_argument("agent '" + spec.id + "' drives unknown actor '" + spec.actor +
+                                  "'");
     const Actor& actor = model_.actors[*ai];
     std::vector<bool> may(actor.dofs.size(), false);
     for (const auto& dof : spec.dofs) {
@@ -156,8 +173,8 @@ SubmitResult Blackboard::submit(const Contribution& c) {
   const Limits& lim = params_.limits;
   if (c.agent_id.size() > lim.max_name_length || c.actor.size() > lim.max_name_length ||
       c.session_id.size() > lim.max_name_length)
-    return refuse(Refusal::Oversize, "a name is longer than " +
-                                         std::to_string(lim.max_name_length) + " characters");
+    return refuse(Refusal::Oversize,
+                  "a name is longer than " + std::to_string(lim.max_name_length) + " characters");
   const auto ai = agent_index(c.agent_id);
   if (!ai) return refuse(Refusal::UnknownAgent, "agent '" + c.agent_id + "' is not registered");
   const std::size_t agent = *ai;

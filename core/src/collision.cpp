@@ -162,9 +162,9 @@ CollisionResult evaluate_pairs(const CollisionModel& a, const Eigen::Isometry3d&
   for (const auto& [ia, ib] : pairs) {
     const auto& ta = fa[ia];
     const auto& tb = fb[ib];
-    const auto hit = intersect_triangles(pose_a * va[ta[0]], pose_a * va[ta[1]],
-                                         pose_a * va[ta[2]], pose_b * vb[tb[0]],
-                                         pose_b * vb[tb[1]], pose_b * vb[tb[2]]);
+    const auto hit =
+        intersect_triangles(pose_a * va[ta[0]], pose_a * va[ta[1]], pose_a * va[ta[2]],
+                            pose_b * vb[tb[0]], pose_b * vb[tb[1]], pose_b * vb[tb[2]]);
     if (hit.kind == ContactKind::None) continue;
     if (hit.kind == ContactKind::Crossing) {
       ++r.crossing_pairs;

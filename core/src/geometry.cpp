@@ -1,10 +1,10 @@
 #include "dmu/core/geometry.hpp"
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -182,8 +182,9 @@ MeshReport validate_mesh(Mesh& mesh, const std::string& source, bool allow_non_m
   std::vector<std::uint32_t> id(nv);
   for (std::size_t i = 0; i < nv; ++i) {
     const auto& v = mesh.vertices[i];
-    id[i] = welded.emplace(std::array<double, 3>{v.x(), v.y(), v.z()},
-                           static_cast<std::uint32_t>(welded.size()))
+    id[i] = welded
+                .emplace(std::array<double, 3>{v.x(), v.y(), v.z()},
+                         static_cast<std::uint32_t>(welded.size()))
                 .first->second;
   }
   // The same triangle twice (either winding): exporters write double-sided faces so. One
@@ -233,8 +234,9 @@ Mesh load_mesh_file(const std::filesystem::path& file) {
   Assimp::Importer importer;
   // Keep the file's vertices as they are (no welding or normal fixing): what is checked and
   // intersected is what the file says.
-  const aiScene* scene = importer.ReadFile(
-      file.string(), aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_PreTransformVertices);
+  const aiScene* scene =
+      importer.ReadFile(file.string(), aiProcess_Triangulate | aiProcess_SortByPType |
+                                           aiProcess_PreTransformVertices);
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode)
     throw GeometryError(file.string() + ": cannot read the mesh: " + importer.GetErrorString());
   Mesh out;

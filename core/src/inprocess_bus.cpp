@@ -45,9 +45,13 @@ void InProcessBus::Server::receive(std::vector<ServerInput>& out, Clock::time_po
   }
 }
 
-void InProcessBus::Agent::announce(const AgentStatusData& s) { bus_.inject(AgentSeen{s}); }
+void InProcessBus::Agent::announce(const AgentStatusData& s) {
+  bus_.inject(AgentSeen{s});
+}
 
-void InProcessBus::Agent::publish(const Contribution& c) { bus_.inject(c); }
+void InProcessBus::Agent::publish(const Contribution& c) {
+  bus_.inject(c);
+}
 
 std::optional<SessionDescription> InProcessBus::Agent::description(Clock::time_point deadline) {
   std::unique_lock lock(bus_.mutex_);

@@ -1,7 +1,6 @@
 #include "dmu/core/ompl_import.hpp"
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <fstream>
 #include <map>

@@ -1,7 +1,5 @@
 #include "dmu/core/scenario.hpp"
 
-#include "dmu/core/geometry.hpp"
-
 #include <yaml-cpp/yaml.h>
 
 #include <cctype>
@@ -11,9 +9,13 @@
 #include <set>
 #include <sstream>
 
+#include "dmu/core/geometry.hpp"
+
 namespace dmu {
 
-std::string_view to_string(Mode m) { return m == Mode::Lockstep ? "lockstep" : "realtime"; }
+std::string_view to_string(Mode m) {
+  return m == Mode::Lockstep ? "lockstep" : "realtime";
+}
 
 namespace {
 
@@ -110,11 +112,11 @@ class Parser {
                           std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
     }
     if (!root.IsMap()) fail(root, "a scenario must be a YAML mapping");
-    only_keys(root,
-              {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period",
-               "agent_timeout", "startup_timeout", "stop", "actors", "targets", "goal", "agents",
-               "environment"},
-              "the scenario");
+    only_keys(
+        root,
+        {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period", "agent_timeout",
+         "startup_timeout", "stop", "actors", "targets", "goal", "agents", "environment"},
+        "the scenario");
     Scenario s;
     s.source = source_;
     s.name = identifier(require(root, "name", "the scenario"), "name");
@@ -185,7 +187,8 @@ class Parser {
       goal.actor = text(require(g, "actor", "goal"), "goal actor");
       goal.target = text(require(g, "target", "goal"), "goal target");
       goal.tolerance = positive(require(g, "tolerance", "goal"), "goal tolerance");
-      if (!s.model.actor_index(goal.actor)) fail(g, "goal names unknown actor '" + goal.actor + "'");
+      if (!s.model.actor_index(goal.actor))
+        fail(g, "goal names unknown actor '" + goal.actor + "'");
       if (!s.model.target_index(goal.target))
         fail(g, "goal names unknown target '" + goal.target + "'");
       const Actor& actor = s.model.actors[*s.model.actor_index(goal.actor)];
@@ -205,7 +208,8 @@ class Parser {
       spec.kind = text(require(a, "kind", "agent '" + spec.id + "'"), "agent kind");
       spec.actor = text(require(a, "actor", "agent '" + spec.id + "'"), "agent actor");
       const auto ai = s.model.actor_index(spec.actor);
-      if (!ai) fail(a["actor"], "agent '" + spec.id + "' drives unknown actor '" + spec.actor + "'");
+      if (!ai)
+        fail(a["actor"], "agent '" + spec.id + "' drives unknown actor '" + spec.actor + "'");
       const Actor& actor = s.model.actors[*ai];
       const auto dofs = require(a, "dofs", "agent '" + spec.id + "'");
       if (!dofs.IsSequence() || dofs.size() == 0) fail(dofs, "dofs must be a non-empty list");
@@ -235,7 +239,8 @@ class Parser {
   }
 
  private:
-  std::vector<double> numbers(const YAML::Node& n, std::size_t count, const std::string& what) const {
+  std::vector<double> numbers(const YAML::Node& n, std::size_t count,
+                              const std::string& what) const {
     if (!n.IsSequence() || n.size() != count)
       fail(n, what + " must be a list of " + std::to_string(count) + " numbers");
     std::vector<double> v;
@@ -251,8 +256,9 @@ class Parser {
   // One body: a primitive or a mesh file, posed and checked. For an actor's body the pose is
   // in the actor's frame.
   Body parse_body(const YAML::Node& b, const std::string& actor, const SceneModel& model) const {
-    only_keys(b, {"name", "box", "sphere", "cylinder", "capsule", "mesh", "pose", "allow_non_manifold"},
-              "a body");
+    only_keys(
+        b, {"name", "box", "sphere", "cylinder", "capsule", "mesh", "pose", "allow_non_manifold"},
+        "a body");
     Body body;
     body.actor = actor;
     if (b["name"])
@@ -261,7 +267,8 @@ class Parser {
       body.name = (actor.empty() ? "body" : actor) + "-" + std::to_string(model.bodies.size());
     for (const auto& other : model.bodies)
       if (other.name == body.name) fail(b, "two bodies named '" + body.name + "'");
-    if (b["allow_non_manifold"]) body.allow_non_manifold = flag(b["allow_non_manifold"], "allow_non_manifold");
+    if (b["allow_non_manifold"])
+      body.allow_non_manifold = flag(b["allow_non_manifold"], "allow_non_manifold");
     const std::string where = "body '" + body.name + "'";
     int shapes = 0;
     for (const char* k : {"box", "sphere", "cylinder", "capsule", "mesh"}) shapes += b[k] ? 1 : 0;
@@ -385,7 +392,8 @@ class Parser {
       }
     }
     if (const auto g = a["geometry"]) {
-      if (!g.IsSequence()) fail(g, "geometry of actor '" + actor.name + "' must be a list of bodies");
+      if (!g.IsSequence())
+        fail(g, "geometry of actor '" + actor.name + "' must be a list of bodies");
       for (const auto& b : g) s.model.bodies.push_back(parse_body(b, actor.name, s.model));
     }
     s.model.actors.push_back(std::move(actor));

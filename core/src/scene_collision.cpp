@@ -19,7 +19,8 @@ ActorCollision::ActorCollision(const SceneModel& model, std::size_t actor)
   }
   if (mine.triangles.empty()) return;
   mobile_.emplace(std::move(mine));
-  if (!statics.triangles.empty()) obstacles_.push_back(Obstacle{CollisionModel(std::move(statics)), {}});
+  if (!statics.triangles.empty())
+    obstacles_.push_back(Obstacle{CollisionModel(std::move(statics)), {}});
   for (std::size_t a = 0; a < others.size(); ++a)
     if (!others[a].triangles.empty())
       obstacles_.push_back(Obstacle{CollisionModel(std::move(others[a])), a});

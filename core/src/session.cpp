@@ -1,53 +1,74 @@
 #include "dmu/core/session.hpp"
 
-#include "dmu/core/scene_collision.hpp"
-
-#include <cmath>
-#include <cstdio>
 #include <algorithm>
 #include <charconv>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <numbers>
 #include <sstream>
 
+#include "dmu/core/scene_collision.hpp"
+
 namespace dmu {
 
 std::string_view to_string(StopReason r) {
   switch (r) {
-    case StopReason::TargetReached: return "target reached";
-    case StopReason::MaxTicks: return "max ticks";
-    case StopReason::Stall: return "local minimum: operator help needed";
-    case StopReason::Stopped: return "stopped";
-    case StopReason::NoAgents: return "no agent joined";
+    case StopReason::TargetReached:
+      return "target reached";
+    case StopReason::MaxTicks:
+      return "max ticks";
+    case StopReason::Stall:
+      return "local minimum: operator help needed";
+    case StopReason::Stopped:
+      return "stopped";
+    case StopReason::NoAgents:
+      return "no agent joined";
   }
   return "?";
 }
 
 std::string_view to_string(EventKind k) {
   switch (k) {
-    case EventKind::SessionStarted: return "session-started";
-    case EventKind::AgentJoined: return "agent-joined";
-    case EventKind::AgentLost: return "agent-lost";
-    case EventKind::AgentLate: return "agent-late";
-    case EventKind::ContributionRefused: return "contribution-refused";
-    case EventKind::ControlApplied: return "control-applied";
-    case EventKind::ControlRefused: return "control-refused";
-    case EventKind::TargetReached: return "target-reached";
-    case EventKind::Stall: return "stall";
-    case EventKind::MaxTicks: return "max-ticks";
-    case EventKind::SessionStopped: return "session-stopped";
+    case EventKind::SessionStarted:
+      return "session-started";
+    case EventKind::AgentJoined:
+      return "agent-joined";
+    case EventKind::AgentLost:
+      return "agent-lost";
+    case EventKind::AgentLate:
+      return "agent-late";
+    case EventKind::ContributionRefused:
+      return "contribution-refused";
+    case EventKind::ControlApplied:
+      return "control-applied";
+    case EventKind::ControlRefused:
+      return "control-refused";
+    case EventKind::TargetReached:
+      return "target-reached";
+    case EventKind::Stall:
+      return "stall";
+    case EventKind::MaxTicks:
+      return "max-ticks";
+    case EventKind::SessionStopped:
+      return "session-stopped";
   }
   return "?";
 }
 
 int exit_code(const Scenario& scenario, const SessionResult& result) {
   switch (result.reason) {
-    case StopReason::TargetReached: return 0;
-    case StopReason::MaxTicks: return scenario.goal ? 3 : 0;
-    case StopReason::Stall: return 2;
-    case StopReason::NoAgents: return 4;
-    case StopReason::Stopped: return 5;
+    case StopReason::TargetReached:
+      return 0;
+    case StopReason::MaxTicks:
+      return scenario.goal ? 3 : 0;
+    case StopReason::Stall:
+      return 2;
+    case StopReason::NoAgents:
+      return 4;
+    case StopReason::Stopped:
+      return 5;
   }
   return 1;
 }
@@ -285,7 +306,8 @@ struct Session::Impl {
     st.session_id = s.options_.session_id;
     st.tick = bb.tick();
     st.q.resize(bb.configuration().size());
-    for (std::size_t a = 0; a < st.q.size(); ++a) st.q[a].assign(bb.configuration()[a].begin(), bb.configuration()[a].end());
+    for (std::size_t a = 0; a < st.q.size(); ++a)
+      st.q[a].assign(bb.configuration()[a].begin(), bb.configuration()[a].end());
     st.due.clear();
     if (running)
       for (std::size_t i = 0; i < bb.agents().size(); ++i)
@@ -308,8 +330,7 @@ struct Session::Impl {
     return false;
   }
 
-  void receive_until(Clock::time_point deadline, const std::atomic<bool>& stop,
-                     const auto& done) {
+  void receive_until(Clock::time_point deadline, const std::atomic<bool>& stop, const auto& done) {
     std::vector<ServerInput> inputs;
     while (!done() && !stop_now && !stop.load()) {
       const auto now = Clock::now();
@@ -421,9 +442,10 @@ struct Session::Impl {
           for (auto i : st.due)
             if (bb.alive(i) && !bb.answered(i)) {
               ++reports[i].late;
-              const std::string text = "agent '" + bb.agents()[i].id + "' did not answer tick " +
-                                       std::to_string(st.tick) + " within " +
-                                       std::to_string(static_cast<int>(sc.timing.agent_timeout * 1000)) + " ms";
+              const std::string text =
+                  "agent '" + bb.agents()[i].id + "' did not answer tick " +
+                  std::to_string(st.tick) + " within " +
+                  std::to_string(static_cast<int>(sc.timing.agent_timeout * 1000)) + " ms";
               log("  " + text);
               event(EventKind::AgentLate, bb.agents()[i].id, text);
             }
@@ -559,8 +581,8 @@ SessionResult Session::run(const std::atomic<bool>& stop_requested) {
 
 void print_summary(std::ostream& os, const Scenario& scenario, const SessionResult& r,
                    const std::string& session_id, const std::filesystem::path& results_dir) {
-  os << "\n== " << scenario.name << " (" << to_string(scenario.mode) << "), session "
-     << session_id << " ==\n";
+  os << "\n== " << scenario.name << " (" << to_string(scenario.mode) << "), session " << session_id
+     << " ==\n";
   os << "result:  " << to_string(r.reason) << " after " << r.ticks << " ticks";
   if (r.goal_distance && scenario.goal)
     os << " (distance to '" << scenario.goal->target << "' " << std::setprecision(4)
@@ -570,8 +592,8 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
     if (r.crossing_pairs == 0)
       os << "collision: none (" << scenario.goal->actor << " against the scene)\n";
     else
-      os << "collision: " << std::setprecision(4) << *r.collision_length << " m of intersection line, "
-         << r.crossing_pairs << " crossing triangle pairs\n";
+      os << "collision: " << std::setprecision(4) << *r.collision_length
+         << " m of intersection line, " << r.crossing_pairs << " crossing triangle pairs\n";
   }
   os << std::fixed << std::setprecision(3) << "time:    " << r.wall_seconds << " s in all, "
      << r.tick_seconds << " s ticking";
@@ -585,14 +607,14 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
   os << "agents:\n";
   for (const auto& a : r.agents)
     os << "  " << std::left << std::setw(16) << a.id << std::setw(12) << a.kind << " rate "
-       << a.rate << ", " << a.contributions << " contributions, " << a.late << " late, "
-       << a.joins << " joins, " << a.losses << " losses" << (a.alive ? "" : " (not alive)")
-       << "\n";
+       << a.rate << ", " << a.contributions << " contributions, " << a.late << " late, " << a.joins
+       << " joins, " << a.losses << " losses" << (a.alive ? "" : " (not alive)") << "\n";
   std::uint64_t refused = 0;
   for (auto n : r.refusals) refused += n;
   os << "refused: " << refused;
   for (std::size_t i = 0; i < kRefusalCount; ++i)
-    if (r.refusals[i]) os << (refused ? " | " : "") << to_string(static_cast<Refusal>(i)) << ": " << r.refusals[i];
+    if (r.refusals[i])
+      os << (refused ? " | " : "") << to_string(static_cast<Refusal>(i)) << ": " << r.refusals[i];
   os << "\n";
   os << "final configuration:\n";
   for (std::size_t a = 0; a < scenario.model.actors.size(); ++a) {

@@ -76,7 +76,8 @@ SessionDescription from_msg(const msg::SceneDescription& m) {
     Actor a;
     a.name = am.name();
     for (const auto& dm : am.dofs())
-      a.dofs.push_back(Dof{dm.name(), dm.rotational() ? DofKind::Rotational : DofKind::Translational,
+      a.dofs.push_back(Dof{dm.name(),
+                           dm.rotational() ? DofKind::Rotational : DofKind::Translational,
                            dm.lower(), dm.upper(), dm.continuous()});
     d.model.actors.push_back(std::move(a));
   }
@@ -109,7 +110,8 @@ std::size_t geometry_chunk_count(const SessionDescription& d, std::size_t max_by
   return n;
 }
 
-std::vector<msg::GeometryChunk> geometry_chunks(const SessionDescription& d, std::size_t max_bytes) {
+std::vector<msg::GeometryChunk> geometry_chunks(const SessionDescription& d,
+                                                std::size_t max_bytes) {
   std::vector<msg::GeometryChunk> out;
   const std::size_t per_vertex = per_vertex_chunk(max_bytes);
   const std::size_t per_triangle = per_triangle_chunk(max_bytes);
@@ -141,8 +143,9 @@ std::vector<msg::GeometryChunk> geometry_chunks(const SessionDescription& d, std
   return out;
 }
 
-bool assemble_geometry(const msg::SceneDescription& m, const std::vector<msg::GeometryChunk>& chunks,
-                       SessionDescription& d, std::string& why) {
+bool assemble_geometry(const msg::SceneDescription& m,
+                       const std::vector<msg::GeometryChunk>& chunks, SessionDescription& d,
+                       std::string& why) {
   const auto& bodies = m.bodies();
   std::vector<Mesh> meshes(bodies.size());
   std::vector<std::size_t> vertices_seen(bodies.size(), 0), triangles_seen(bodies.size(), 0);
@@ -166,8 +169,8 @@ bool assemble_geometry(const msg::SceneDescription& m, const std::vector<msg::Ge
       return false;
     }
     for (std::size_t i = 0; i < c.vertices().size() / 3; ++i)
-      mesh.vertices[c.first() + i] = Eigen::Vector3d(c.vertices()[3 * i], c.vertices()[3 * i + 1],
-                                                     c.vertices()[3 * i + 2]);
+      mesh.vertices[c.first() + i] =
+          Eigen::Vector3d(c.vertices()[3 * i], c.vertices()[3 * i + 1], c.vertices()[3 * i + 2]);
     for (std::size_t i = 0; i < c.triangles().size() / 3; ++i)
       mesh.triangles[c.first() + i] = {c.triangles()[3 * i], c.triangles()[3 * i + 1],
                                        c.triangles()[3 * i + 2]};
@@ -268,8 +271,13 @@ msg::AgentStatus to_msg(const AgentStatusData& s) {
 
 AgentStatusData from_msg(const msg::AgentStatus& m) {
   const auto h = static_cast<std::uint32_t>(m.health());
-  return AgentStatusData{m.agent_id(), m.kind(), m.host(), m.pid(),
-                         h <= 3 ? static_cast<AgentHealth>(h) : AgentHealth::Failed, m.message(), ""};
+  return AgentStatusData{m.agent_id(),
+                         m.kind(),
+                         m.host(),
+                         m.pid(),
+                         h <= 3 ? static_cast<AgentHealth>(h) : AgentHealth::Failed,
+                         m.message(),
+                         ""};
 }
 
 msg::Control to_msg(const ControlData& c) {
@@ -309,8 +317,8 @@ msg::Event to_msg(const EventData& e) {
 }
 
 EventData from_msg(const msg::Event& m) {
-  return EventData{m.session_id(), m.tick(), static_cast<EventKind>(m.kind()), m.agent_id(),
-                   m.text(), m.value()};
+  return EventData{m.session_id(), m.tick(), static_cast<EventKind>(m.kind()),
+                   m.agent_id(),   m.text(), m.value()};
 }
 
 }  // namespace dmu::dds

@@ -1,5 +1,13 @@
 #include "dmu/dds/dds_bus.hpp"
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+
+#include <array>
+#include <condition_variable>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -9,14 +17,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
-
-#include <array>
-#include <condition_variable>
-#include <cstdlib>
-#include <cstring>
-#include <deque>
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -267,9 +267,8 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
                                writer_qos(Durability::Volatile, 256));
     geometry_writer = node.writer(node.topic<msg::GeometryChunkPubSubType>(kGeometryTopic),
                                   geometry_writer_qos());
-    contribution_reader =
-        node.reader(node.topic<msg::ContributionPubSubType>(kContributionTopic),
-                    reader_qos(Durability::TransientLocal, 4), this);
+    contribution_reader = node.reader(node.topic<msg::ContributionPubSubType>(kContributionTopic),
+                                      reader_qos(Durability::TransientLocal, 4), this);
     status_reader = node.reader(node.topic<msg::AgentStatusPubSubType>(kStatusTopic),
                                 reader_qos(Durability::TransientLocal, 4, true), this);
     control_reader = node.reader(node.topic<msg::ControlPubSubType>(kControlTopic),
@@ -286,28 +285,28 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
 
   void on_data_available(fdds::DataReader* reader) override {
     if (reader == contribution_reader) {
-      take_all<msg::Contribution>(reader, [&](const msg::Contribution& m,
-                                              const fdds::SampleInfo& info) {
-        Contribution c = from_msg(m);
-        c.origin = origin_of(info.publication_handle);
-        push(std::move(c));
-      });
+      take_all<msg::Contribution>(reader,
+                                  [&](const msg::Contribution& m, const fdds::SampleInfo& info) {
+                                    Contribution c = from_msg(m);
+                                    c.origin = origin_of(info.publication_handle);
+                                    push(std::move(c));
+                                  });
     } else if (reader == status_reader) {
-      take_all<msg::AgentStatus>(reader, [&](const msg::AgentStatus& m, const fdds::SampleInfo& info) {
-        AgentStatusData st = from_msg(m);
-        st.origin = origin_of(info.publication_handle);
-        const Key k = key_of(info.publication_handle);
-        {
-          std::lock_guard lock(mutex);
-          status_by_writer[k] = st;
-          writer_by_agent[st.agent_id] = k;
-        }
-        push(AgentSeen{std::move(st)});
-      });
+      take_all<msg::AgentStatus>(reader,
+                                 [&](const msg::AgentStatus& m, const fdds::SampleInfo& info) {
+                                   AgentStatusData st = from_msg(m);
+                                   st.origin = origin_of(info.publication_handle);
+                                   const Key k = key_of(info.publication_handle);
+                                   {
+                                     std::lock_guard lock(mutex);
+                                     status_by_writer[k] = st;
+                                     writer_by_agent[st.agent_id] = k;
+                                   }
+                                   push(AgentSeen{std::move(st)});
+                                 });
     } else if (reader == control_reader) {
-      take_all<msg::Control>(reader, [&](const msg::Control& m, const fdds::SampleInfo&) {
-        push(from_msg(m));
-      });
+      take_all<msg::Control>(
+          reader, [&](const msg::Control& m, const fdds::SampleInfo&) { push(from_msg(m)); });
     }
   }
 
@@ -406,14 +405,12 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
   }
 
   Impl(const DdsOptions& o) : node(o) {
-    contribution_writer =
-        node.writer(node.topic<msg::ContributionPubSubType>(kContributionTopic),
-                    writer_qos(Durability::TransientLocal, 1));
+    contribution_writer = node.writer(node.topic<msg::ContributionPubSubType>(kContributionTopic),
+                                      writer_qos(Durability::TransientLocal, 1));
     status_writer = node.writer(node.topic<msg::AgentStatusPubSubType>(kStatusTopic),
                                 writer_qos(Durability::TransientLocal, 1, true));
-    description_reader =
-        node.reader(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
-                    reader_qos(Durability::TransientLocal, 1), this);
+    description_reader = node.reader(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
+                                     reader_qos(Durability::TransientLocal, 1), this);
     state_reader = node.reader(node.topic<msg::SceneStatePubSubType>(kStateTopic),
                                reader_qos(Durability::TransientLocal, 1), this);
     geometry_reader = node.reader(node.topic<msg::GeometryChunkPubSubType>(kGeometryTopic),
@@ -450,22 +447,24 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
 
   void on_data_available(fdds::DataReader* reader) override {
     if (reader == description_reader) {
-      take_all<msg::SceneDescription>(reader, [&](const msg::SceneDescription& m,
-                                                  const fdds::SampleInfo&) {
-        std::lock_guard lock(mutex);
-        pending = m;
-        std::erase_if(chunks, [&](const msg::GeometryChunk& c) {
-          return c.session_id() != m.session_id();
-        });
-        try_complete();
-      });
+      take_all<msg::SceneDescription>(reader,
+                                      [&](const msg::SceneDescription& m, const fdds::SampleInfo&) {
+                                        std::lock_guard lock(mutex);
+                                        pending = m;
+                                        std::erase_if(chunks, [&](const msg::GeometryChunk& c) {
+                                          return c.session_id() != m.session_id();
+                                        });
+                                        try_complete();
+                                      });
     } else if (reader == geometry_reader) {
-      take_all<msg::GeometryChunk>(reader, [&](const msg::GeometryChunk& c, const fdds::SampleInfo&) {
-        std::lock_guard lock(mutex);
-        if (pending && c.session_id() != pending->session_id()) return;  // another session's
-        chunks.push_back(c);
-        try_complete();
-      });
+      take_all<msg::GeometryChunk>(reader,
+                                   [&](const msg::GeometryChunk& c, const fdds::SampleInfo&) {
+                                     std::lock_guard lock(mutex);
+                                     if (pending && c.session_id() != pending->session_id())
+                                       return;  // another session's
+                                     chunks.push_back(c);
+                                     try_complete();
+                                   });
     } else if (reader == state_reader) {
       take_all<msg::SceneState>(reader, [&](const msg::SceneState& m, const fdds::SampleInfo&) {
         auto s = from_msg(m);

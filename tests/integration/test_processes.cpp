@@ -22,27 +22,35 @@ class Processes : public ::testing::Test {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     name_ = std::string(info->test_suite_name()) + "." + info->name();
     domain_ = unique_domain(name_);
-    dir_ = fs::temp_directory_path() / ("dmu-test-" + std::string(info->name()) + "-" +
-                                        std::to_string(getpid()));
+    dir_ = fs::temp_directory_path() /
+           ("dmu-test-" + std::string(info->name()) + "-" + std::to_string(getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
   void TearDown() override {
-    if (!HasFailure()) fs::remove_all(dir_);
-    else std::cerr << "test files kept in " << dir_ << "\n";
+    if (!HasFailure())
+      fs::remove_all(dir_);
+    else
+      std::cerr << "test files kept in " << dir_ << "\n";
   }
 
-  std::unique_ptr<Process> blackboard(const std::string& results, std::vector<std::string> extra = {}) {
-    std::vector<std::string> argv = {DMU_BLACKBOARD_EXE, "--domain", std::to_string(domain_),
-                                     "--results", (dir_ / results).string(), "--progress", "0.1"};
+  std::unique_ptr<Process> blackboard(const std::string& results,
+                                      std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv = {DMU_BLACKBOARD_EXE,
+                                     "--domain",
+                                     std::to_string(domain_),
+                                     "--results",
+                                     (dir_ / results).string(),
+                                     "--progress",
+                                     "0.1"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(argv, dir_ / (results + ".out"));
   }
 
   std::unique_ptr<Process> agent(const std::string& kind, const std::string& id) {
-    return std::make_unique<Process>(
-        std::vector<std::string>{DMU_AGENT_EXE, kind, "--id", id, "--domain", std::to_string(domain_)},
-        dir_ / (id + "-" + std::to_string(++agent_runs_) + ".out"));
+    return std::make_unique<Process>(std::vector<std::string>{DMU_AGENT_EXE, kind, "--id", id,
+                                                              "--domain", std::to_string(domain_)},
+                                     dir_ / (id + "-" + std::to_string(++agent_runs_) + ".out"));
   }
 
   std::string name_;
@@ -84,8 +92,10 @@ TEST_F(Processes, TwoLockstepRunsGiveByteIdenticalTrajectories) {
     ASSERT_TRUE(code && *code == 0) << bb->output();
     const std::string traj = read_file(dir_ / name / "trajectory.csv");
     ASSERT_GT(traj.size(), 1000u);
-    if (run == 0) first = traj;
-    else EXPECT_TRUE(traj == first) << "trajectories differ between two lockstep runs";
+    if (run == 0)
+      first = traj;
+    else
+      EXPECT_TRUE(traj == first) << "trajectories differ between two lockstep runs";
     a->wait_exit(10s);
     d->wait_exit(10s);
   }
@@ -104,7 +114,8 @@ TEST_F(Processes, KilledAgentIsNoticedAndTheSessionFinishes) {
   b->kill(SIGKILL);
   const auto killed = std::chrono::steady_clock::now();
   ASSERT_TRUE(bb->wait_output("agent 'pull-b' lost", 10s)) << bb->output();
-  const double detect = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  const double detect =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
   std::cout << "SIGKILL of pull-b noticed after " << detect << " s\n";
   EXPECT_LT(detect, 1.5) << "liveliness should notice a dead agent in about a second";
   EXPECT_TRUE(bb->running()) << bb->output();
@@ -122,7 +133,8 @@ TEST_F(Processes, KilledAgentIsNoticedAndTheSessionFinishes) {
   const std::string traj = read_file(dir_ / "run" / "trajectory.csv");
   const auto lone = traj.find(",pull-a\n");
   ASSERT_NE(lone, std::string::npos);
-  EXPECT_NE(traj.find("pull-a;pull-b", lone), std::string::npos) << "pull-b never contributed again";
+  EXPECT_NE(traj.find("pull-a;pull-b", lone), std::string::npos)
+      << "pull-b never contributed again";
 }
 
 TEST_F(Processes, RealtimeSessionOverDdsReachesItsTarget) {
@@ -146,7 +158,8 @@ TEST_F(Processes, TerminatedAgentLeavesCleanly) {
   b->kill(SIGTERM);
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_TRUE(bb->wait_output("agent 'pull-b' lost: left", 5s)) << bb->output();
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 900ms) << "a clean exit is seen before any lease runs out";
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 900ms)
+      << "a clean exit is seen before any lease runs out";
   EXPECT_EQ(b->wait_exit(10s), 0) << b->output();
   EXPECT_EQ(bb->wait_exit(120s), 0) << bb->output();
 }
@@ -214,7 +227,8 @@ TEST_F(Processes, MillionTriangleSceneReachesAnAgent) {
   EXPECT_NE(r->output().find("(2 bodies, 1002012 triangles)"), std::string::npos) << r->output();
   const std::string summary = read_file(dir_ / "run" / "summary.yaml");
   EXPECT_NE(summary.find("id: repulsion, kind: repulsion, rate: 1, contributions: 0, late: 0"),
-            std::string::npos) << summary;
+            std::string::npos)
+      << summary;
 }
 
 TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {
@@ -237,7 +251,8 @@ TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {
   const auto stray_code = stray->wait_exit(30s);
   ASSERT_TRUE(stray_code);
   EXPECT_EQ(*stray_code, 2);
-  EXPECT_NE(stray->output().find("has no agent with id 'stray'"), std::string::npos) << stray->output();
+  EXPECT_NE(stray->output().find("has no agent with id 'stray'"), std::string::npos)
+      << stray->output();
   bb->kill(SIGTERM);
   EXPECT_EQ(bb->wait_exit(20s), 5) << bb->output();  // stopped by request, results written
   EXPECT_TRUE(fs::exists(dir_ / "run" / "summary.yaml"));

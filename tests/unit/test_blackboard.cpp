@@ -13,17 +13,18 @@ namespace {
 
 SceneModel planar_model() {
   SceneModel m;
-  m.actors.push_back(Actor{"mobile",
-                           {Dof{"x", DofKind::Translational, -10, 10, false},
-                            Dof{"y", DofKind::Translational, -10, 10, false},
-                            Dof{"theta", DofKind::Rotational, -std::numbers::pi, std::numbers::pi,
-                                true},
-                            Dof{"tilt", DofKind::Rotational, -0.5, 0.5, false}}});
+  m.actors.push_back(
+      Actor{"mobile",
+            {Dof{"x", DofKind::Translational, -10, 10, false},
+             Dof{"y", DofKind::Translational, -10, 10, false},
+             Dof{"theta", DofKind::Rotational, -std::numbers::pi, std::numbers::pi, true},
+             Dof{"tilt", DofKind::Rotational, -0.5, 0.5, false}}});
   m.actors.push_back(Actor{"other", {Dof{"z", DofKind::Translational, 0, 1, false}}});
   return m;
 }
 
-AgentSpec agent(std::string id, std::uint32_t rate, std::vector<std::string> dofs = {"x", "y", "theta", "tilt"},
+AgentSpec agent(std::string id, std::uint32_t rate,
+                std::vector<std::string> dofs = {"x", "y", "theta", "tilt"},
                 std::string actor = "mobile") {
   return AgentSpec{std::move(id), "constant", std::move(actor), std::move(dofs), rate, false, "{}"};
 }
@@ -92,7 +93,8 @@ TEST_F(BlackboardTest, NormalisationGivesExactStepLengths) {
     EXPECT_NEAR(std::hypot(d[2], d[3]), 0.05, 1e-15) << "scale " << scale;
     // Direction is kept: same signs, same ratios.
     for (int i = 0; i < 4; ++i) EXPECT_EQ(std::signbit(d[i]), std::signbit(original[i]));
-    EXPECT_NEAR(d[0] * original[1], d[1] * original[0], 1e-12 * std::abs(d[0] * original[1]) + 1e-300);
+    EXPECT_NEAR(d[0] * original[1], d[1] * original[0],
+                1e-12 * std::abs(d[0] * original[1]) + 1e-300);
   }
   std::vector<double> only_rotation = {0, 0, 7, 0};
   normalise(actor, only_rotation, 0.1, 0.05);
@@ -214,7 +216,9 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
   cases.push_back({"not due", Refusal::NotDue, nothing,
                    Contribution{"c", "s1", 1, "mobile", {{"x", 1}}, {}, ""}});
   cases.push_back({"duplicate", Refusal::Duplicate,
-                   [&](Blackboard& bb) { ASSERT_TRUE(bb.submit(base({{"y", 1}})).accepted()); },
+                   [&](Blackboard& bb) {
+                     ASSERT_TRUE(bb.submit(base({{"y", 1}})).accepted());
+                   },
                    base({{"x", 1}})});
   cases.push_back({"dead agent", Refusal::AgentLost, [](Blackboard& bb) { bb.set_alive(0, false); },
                    base({{"x", 1}})});
@@ -240,7 +244,8 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
     ASSERT_FALSE(r.accepted());
     EXPECT_EQ(*r.refusal, tc.expected) << "got: " << to_string(*r.refusal) << " " << r.detail;
     EXPECT_FALSE(r.detail.empty());
-    EXPECT_EQ(bb.refusal_count(tc.expected), counts_before[static_cast<std::size_t>(tc.expected)] + 1);
+    EXPECT_EQ(bb.refusal_count(tc.expected),
+              counts_before[static_cast<std::size_t>(tc.expected)] + 1);
     bb.step();
     if (tc.expected != Refusal::Duplicate) {
       EXPECT_EQ(bb.configuration(), before);
@@ -251,7 +256,8 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
 TEST_F(BlackboardTest, RejectsInconsistentSetUp) {
   auto build = [](std::vector<AgentSpec> agents, Configuration q = {{0, 0, 0, 0}, {0.5}},
                   double dpos = 0.1) {
-    Blackboard bb(planar_model(), std::move(q), std::move(agents), BlackboardParams{"s", dpos, 0.1, {}});
+    Blackboard bb(planar_model(), std::move(q), std::move(agents),
+                  BlackboardParams{"s", dpos, 0.1, {}});
   };
   EXPECT_THROW(build({agent("a", 0)}), std::invalid_argument);
   EXPECT_THROW(build({agent("a", 1), agent("a", 2)}), std::invalid_argument);

@@ -35,7 +35,12 @@ TEST(Geometry, PrimitivesAreClosedManifolds) {
 }
 
 TEST(Geometry, BadMeshesGetClearErrors) {
-  expect_error([] { Mesh m; validate_mesh(m, "empty.stl"); }, "empty.stl: the mesh is empty");
+  expect_error(
+      [] {
+        Mesh m;
+        validate_mesh(m, "empty.stl");
+      },
+      "empty.stl: the mesh is empty");
   expect_error(
       [] {
         Mesh m = make_box({1, 1, 1});
@@ -89,9 +94,9 @@ TEST(Geometry, OmplBenchmarkScenesLoad) {
     const auto report = validate_mesh(m, entry.path().filename().string(), true);
     CollisionModel model(m);
     std::cout << entry.path().filename().string() << ": " << m.triangle_count() << " triangles, "
-              << m.vertices.size() << " vertices, " << report.boundary_edges
-              << " boundary edges, " << report.non_manifold_edges << " non-manifold edges, "
-              << report.duplicates_removed << " duplicate triangles removed\n";
+              << m.vertices.size() << " vertices, " << report.boundary_edges << " boundary edges, "
+              << report.non_manifold_edges << " non-manifold edges, " << report.duplicates_removed
+              << " duplicate triangles removed\n";
     EXPECT_GT(m.triangle_count(), 10u);
     ++loaded;
   }

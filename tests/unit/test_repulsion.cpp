@@ -95,12 +95,14 @@ TEST_F(Repulsion, GradientMatchesFullQueriesAndAFinerDifference) {
     Configuration plus = s.start, minus = s.start;
     plus[0][k] += h;
     minus[0][k] -= h;
-    const double full = (collision.evaluate(plus).length - collision.evaluate(minus).length) / (2 * h);
+    const double full =
+        (collision.evaluate(plus).length - collision.evaluate(minus).length) / (2 * h);
     EXPECT_NEAR(g.gradient[k], full, 1e-9 * (1 + std::abs(full))) << "DOF " << k;
   }
   const auto fine = collision.gradient(s.start, all, steps(h / 10, h / 10), ws);
   for (std::size_t k = 0; k < 6; ++k)
-    EXPECT_NEAR(g.gradient[k], fine.gradient[k], 0.02 * (1 + std::abs(fine.gradient[k]))) << "DOF " << k;
+    EXPECT_NEAR(g.gradient[k], fine.gradient[k], 0.02 * (1 + std::abs(fine.gradient[k])))
+        << "DOF " << k;
 }
 
 TEST_F(Repulsion, AgentPushesOutAndIsSilentWithoutCollision) {
@@ -145,7 +147,8 @@ TEST_F(Repulsion, GeometryErrorsNameTheFile) {
     return t.replace(t.find(from), from.size(), to);
   };
   expect_error(with("box: {size: [1, 1, 1]}", "mesh: {file: no-such.stl}"), "no-such.stl");
-  expect_error(with("box: {size: [1, 1, 1]}", "mesh: {file: a.stl, unit: furlong}"), "unit must be");
+  expect_error(with("box: {size: [1, 1, 1]}", "mesh: {file: a.stl, unit: furlong}"),
+               "unit must be");
   expect_error(with("box: {size: [1, 1, 1]}", "box: {size: [1, 0, 1]}"), "box");
   expect_error(with("box: {size: [1, 1, 1]}", "box: {size: [1, 1, 1]}, sphere: {radius: 1}"),
                "exactly one of");

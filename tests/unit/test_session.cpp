@@ -89,7 +89,8 @@ TEST(Session, LockstepDoesNotHangOnASilentAgent) {
   s.stop.max_ticks = 3;
   Session session(s, server, options("silent"));
   bus.inject(AgentSeen{AgentStatusData{"drift", "constant", "h", 1, AgentHealth::Working, "", ""}});
-  bus.inject(AgentSeen{AgentStatusData{"attraction", "attraction", "h", 2, AgentHealth::Working, "", ""}});
+  bus.inject(
+      AgentSeen{AgentStatusData{"attraction", "attraction", "h", 2, AgentHealth::Working, "", ""}});
   std::atomic<bool> stop{false};
   const auto t0 = Clock::now();
   const SessionResult r = session.run(stop);
@@ -131,7 +132,7 @@ TEST(Session, LockstepWaitsWhenEveryAgentIsGone) {
     InProcessBus bus;
     InProcessBus::Server server(bus);
     Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
-    s.agents.pop_back();  // attraction only
+    s.agents.pop_back();   // attraction only
     s.delta_pos = 0.0005;  // ~20000 ticks: still walking when it is lost
     s.goal->tolerance = 0.001;
     s.stop.max_ticks = 100000;
@@ -148,8 +149,8 @@ TEST(Session, LockstepWaitsWhenEveryAgentIsGone) {
       bus.inject(AgentGone{"attraction", "killed"});
       if (comes_back) {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        bus.inject(AgentSeen{AgentStatusData{"attraction", "attraction", "h", 1,
-                                             AgentHealth::Working, "", ""}});
+        bus.inject(AgentSeen{
+            AgentStatusData{"attraction", "attraction", "h", 1, AgentHealth::Working, "", ""}});
       }
     });
     std::atomic<bool> stop{false};
@@ -186,7 +187,7 @@ TEST(Session, ControlPausesAndChangesRatesFromTheNextTick) {
   bus.inject(ghost);
   std::atomic<bool> stop{false};
   const SessionResult r = session.run(stop);
-  EXPECT_EQ(r.agents[1].contributions, 0u);  // paused before tick 0
+  EXPECT_EQ(r.agents[1].contributions, 0u);   // paused before tick 0
   EXPECT_EQ(r.agents[0].contributions, 15u);  // rate 2 over 30 ticks
   EXPECT_EQ(r.agents[0].rate, 2u);
   int refused = 0;

@@ -29,21 +29,21 @@ struct Contribution {
 };
 
 enum class Refusal : std::uint8_t {
-  NonFinite,      // a delta or diagnostic is NaN or infinite
-  UnknownAgent,   // the agent id is not registered
-  WrongSession,   // computed for another session
-  WrongActor,     // names an actor that is not the agent's
-  UnknownDof,     // names a DOF the actor does not have
-  DuplicateDof,   // names the same DOF twice
-  ForbiddenDof,   // names a DOF this agent may not drive
-  StaleTick,      // computed from a tick older than the current one
-  FutureTick,     // claims a tick the blackboard has not published
-  Oversize,       // more deltas, diagnostics or characters than the limits allow
-  Paused,         // the agent is paused
-  NotDue,         // the agent is not due at this tick (its rate)
-  Duplicate,      // a second contribution for the same tick
-  AgentLost,      // the agent is not (or no longer) alive
-  WrongOrigin,    // sent by another process than the agent's latest incarnation
+  NonFinite,     // a delta or diagnostic is NaN or infinite
+  UnknownAgent,  // the agent id is not registered
+  WrongSession,  // computed for another session
+  WrongActor,    // names an actor that is not the agent's
+  UnknownDof,    // names a DOF the actor does not have
+  DuplicateDof,  // names the same DOF twice
+  ForbiddenDof,  // names a DOF this agent may not drive
+  StaleTick,     // computed from a tick older than the current one
+  FutureTick,    // claims a tick the blackboard has not published
+  Oversize,      // more deltas, diagnostics or characters than the limits allow
+  Paused,        // the agent is paused
+  NotDue,        // the agent is not due at this tick (its rate)
+  Duplicate,     // a second contribution for the same tick
+  AgentLost,     // the agent is not (or no longer) alive
+  WrongOrigin,   // sent by another process than the agent's latest incarnation
 };
 inline constexpr std::size_t kRefusalCount = 15;
 
@@ -127,13 +127,13 @@ class Blackboard {
   SceneModel model_;
   Configuration q_;
   std::vector<AgentSpec> agents_;
-  std::vector<std::size_t> agent_actor_;          // actor index per agent
+  std::vector<std::size_t> agent_actor_;            // actor index per agent
   std::vector<std::vector<bool>> agent_may_drive_;  // per agent, per DOF of its actor
   std::vector<bool> alive_;
   std::vector<std::string> origin_;
   std::vector<Pending> pending_;  // per agent; `answered_` says which hold this tick's answer
   std::vector<bool> answered_;
-  std::vector<bool> seen_;       // scratch for submit()
+  std::vector<bool> seen_;  // scratch for submit()
   BlackboardParams params_;
   std::uint64_t tick_ = 0;
   std::array<std::uint64_t, kRefusalCount> refusals_{};

@@ -51,9 +51,9 @@ class CollisionModel {
 using TrianglePair = std::pair<std::uint32_t, std::uint32_t>;
 
 struct CollisionResult {
-  double length = 0.0;              // l = Σ lᵢ
-  std::size_t crossing_pairs = 0;   // triangle pairs whose surfaces cross (lᵢ > 0)
-  std::size_t touching_pairs = 0;   // pairs that only touch or lie on each other
+  double length = 0.0;                         // l = Σ lᵢ
+  std::size_t crossing_pairs = 0;              // triangle pairs whose surfaces cross (lᵢ > 0)
+  std::size_t touching_pairs = 0;              // pairs that only touch or lie on each other
   std::vector<TriangleIntersection> segments;  // filled on request
   bool colliding() const { return crossing_pairs > 0; }
 };

@@ -2,7 +2,6 @@
 // Triangle meshes: primitives, mesh files through assimp, validation, rigid transforms.
 
 #include <Eigen/Geometry>
-
 #include <array>
 #include <cstdint>
 #include <filesystem>

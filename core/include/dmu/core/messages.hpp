@@ -48,7 +48,15 @@ struct AgentStatusData {
 };
 
 // Invalid stands for a command value this build does not know (refused with a reason).
-enum class ControlCommand : std::uint8_t { PauseAgent, WorkAgent, SetRate, SetDeltas, Start, Stop, Invalid };
+enum class ControlCommand : std::uint8_t {
+  PauseAgent,
+  WorkAgent,
+  SetRate,
+  SetDeltas,
+  Start,
+  Stop,
+  Invalid
+};
 
 struct ControlData {
   std::string issuer;
@@ -61,8 +69,17 @@ struct ControlData {
 };
 
 enum class EventKind : std::uint8_t {
-  SessionStarted, AgentJoined, AgentLost, AgentLate, ContributionRefused, ControlApplied,
-  ControlRefused, TargetReached, Stall, MaxTicks, SessionStopped
+  SessionStarted,
+  AgentJoined,
+  AgentLost,
+  AgentLate,
+  ContributionRefused,
+  ControlApplied,
+  ControlRefused,
+  TargetReached,
+  Stall,
+  MaxTicks,
+  SessionStopped
 };
 std::string_view to_string(EventKind k);
 

@@ -2,7 +2,6 @@
 // The scene model: what a session is about. Immutable once a session starts.
 
 #include <Eigen/Geometry>
-
 #include <cstddef>
 #include <cstdint>
 #include <memory>

@@ -23,9 +23,9 @@ struct StopCriteria {
 };
 
 struct Timing {
-  double tick_period = 0.02;     // realtime: seconds per tick
-  double agent_timeout = 2.0;    // lockstep: seconds to wait for a due agent's answer
-  double startup_timeout = 30.0; // seconds to wait for the scenario's agents to join
+  double tick_period = 0.02;      // realtime: seconds per tick
+  double agent_timeout = 2.0;     // lockstep: seconds to wait for a due agent's answer
+  double startup_timeout = 30.0;  // seconds to wait for the scenario's agents to join
 };
 
 struct Scenario {

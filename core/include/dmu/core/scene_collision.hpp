@@ -12,11 +12,11 @@
 namespace dmu {
 
 struct CollisionGradient {
-  double length = 0.0;                // l at q
-  std::size_t crossing_pairs = 0;     // at q
-  std::vector<double> gradient;       // ∂l/∂q_j for the requested DOFs, in their order
-  std::size_t candidate_pairs = 0;    // pairs within the finite-difference margin
-  std::size_t evaluations = 0;        // evaluations of l (1 + 2 per DOF when colliding)
+  double length = 0.0;              // l at q
+  std::size_t crossing_pairs = 0;   // at q
+  std::vector<double> gradient;     // ∂l/∂q_j for the requested DOFs, in their order
+  std::size_t candidate_pairs = 0;  // pairs within the finite-difference margin
+  std::size_t evaluations = 0;      // evaluations of l (1 + 2 per DOF when colliding)
 };
 
 // Reused between calls so that a gradient allocates nothing once warm.

@@ -1,8 +1,8 @@
 #pragma once
 // Core types <-> IDL types. from_msg() copies what arrived; validation is the blackboard's.
 
-#include "dmu/core/messages.hpp"
 #include "dmu.h"
+#include "dmu/core/messages.hpp"
 
 namespace dmu::dds {
 
@@ -19,8 +19,9 @@ std::size_t geometry_chunk_count(const SessionDescription& d,
                                  std::size_t max_bytes = kGeometryChunkBytes);
 // Builds the meshes of `d`'s bodies from chunks of its session. Returns false, with a reason,
 // if they do not add up (a missing or inconsistent range); chunks are untrusted input.
-bool assemble_geometry(const msg::SceneDescription& m, const std::vector<msg::GeometryChunk>& chunks,
-                       SessionDescription& d, std::string& why);
+bool assemble_geometry(const msg::SceneDescription& m,
+                       const std::vector<msg::GeometryChunk>& chunks, SessionDescription& d,
+                       std::string& why);
 msg::SceneState to_msg(const StateData& s);
 // The same into an existing message, reusing its buffers.
 void fill_msg(const StateData& s, msg::SceneState& m);
