@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -76,6 +77,57 @@ TEST(Geometry, LoadsMeshFilesAndReportsBrokenOnes) {
   Mesh tet = load_mesh_file(dir / "tet.obj");
   EXPECT_EQ(tet.triangle_count(), 4u);
   EXPECT_EQ(validate_mesh(tet, "tet.obj").boundary_edges, 0u);
+  // The same tetrahedron in the other formats the scenarios take.
+  std::ofstream(dir / "tet.stl") << R"(solid tet
+facet normal 0 0 -1
+ outer loop
+  vertex 0 0 0
+  vertex 0 1 0
+  vertex 1 0 0
+ endloop
+endfacet
+facet normal 0 -1 0
+ outer loop
+  vertex 0 0 0
+  vertex 1 0 0
+  vertex 0 0 1
+ endloop
+endfacet
+facet normal 1 1 1
+ outer loop
+  vertex 1 0 0
+  vertex 0 1 0
+  vertex 0 0 1
+ endloop
+endfacet
+facet normal -1 0 0
+ outer loop
+  vertex 0 0 0
+  vertex 0 0 1
+  vertex 0 1 0
+ endloop
+endfacet
+endsolid tet
+)";
+  std::ofstream(dir / "tet.ply") << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                                    "property float y\nproperty float z\nelement face 4\n"
+                                    "property list uchar int vertex_indices\nend_header\n"
+                                    "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
+  std::ofstream(dir / "tet.gltf")
+      << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}], )"
+         R"("meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}], "buffers": [{"byteLength": 72, )"
+         R"("uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/AAACAAEAAAABAAMAAQACAAMAAAADAAIA"}], )"
+         R"("bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 24}], )"
+         R"("accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1]}, )"
+         R"({"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}]})";
+  for (const char* name : {"tet.stl", "tet.ply", "tet.gltf"}) {
+    SCOPED_TRACE(name);
+    Mesh m = load_mesh_file(dir / name);
+    const auto report = validate_mesh(m, name);
+    EXPECT_EQ(m.triangle_count(), 4u);
+    EXPECT_EQ(report.boundary_edges, 0u);
+    EXPECT_NEAR(m.extent(), std::sqrt(3.0), 1e-6);
+  }
   std::ofstream(dir / "broken.stl") << "solid x\n facet normal 0 0 1\n outer loop\n vertex 0 0";
   expect_error([&] { load_mesh_file(dir / "broken.stl"); }, "broken.stl");
   std::ofstream(dir / "garbage.dae") << "<COLLADA><nothing";

@@ -158,6 +158,22 @@ TEST_F(Repulsion, GeometryErrorsNameTheFile) {
   expect_error(with("box: {size: [1, 1, 1]}", "mesh: {file: dmu-nan.obj}"), "dmu-nan.obj");
 }
 
+TEST_F(Repulsion, MeshBodiesTakeUnitScaleAndPose) {
+  const auto dir = std::filesystem::temp_directory_path();
+  std::ofstream(dir / "dmu-tet.obj") << "v 0 0 0\nv 1000 0 0\nv 0 1000 0\nv 0 0 1000\n"
+                                        "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
+  std::string text = kScene;
+  const std::string from = "box: {size: [1, 1, 1]}}";
+  text.replace(text.find(from), from.size(),
+               "mesh: {file: dmu-tet.obj, unit: mm, scale: 2}, pose: {xyz: [5, 0, 0], rpy: [0, 0, 90]}}");
+  const Scenario t = parse_scenario(text, "t.yaml", dir);
+  const Mesh& m = *t.model.bodies[1].mesh;
+  // 1000 mm * 2 = 2 m edges; yaw 90° turns +x into +y; then moved to x = 5.
+  EXPECT_NEAR(m.vertices[1].x(), 5.0, 1e-12);
+  EXPECT_NEAR(m.vertices[1].y(), 2.0, 1e-12);
+  EXPECT_NEAR(m.vertices[3].z(), 2.0, 1e-12);
+}
+
 TEST_F(Repulsion, RepulsionNeedsGeometry) {
   auto d = describe(s);
   std::erase_if(d.model.bodies, [](const Body& b) { return b.actor == "part"; });
