@@ -168,10 +168,14 @@ TEST_F(Repulsion, MeshBodiesTakeUnitScaleAndPose) {
                "mesh: {file: dmu-tet.obj, unit: mm, scale: 2}, pose: {xyz: [5, 0, 0], rpy: [0, 0, 90]}}");
   const Scenario t = parse_scenario(text, "t.yaml", dir);
   const Mesh& m = *t.model.bodies[1].mesh;
-  // 1000 mm * 2 = 2 m edges; yaw 90° turns +x into +y; then moved to x = 5.
-  EXPECT_NEAR(m.vertices[1].x(), 5.0, 1e-12);
-  EXPECT_NEAR(m.vertices[1].y(), 2.0, 1e-12);
-  EXPECT_NEAR(m.vertices[3].z(), 2.0, 1e-12);
+  // 1000 mm * 2 = 2 m edges; yaw 90° turns +x into +y and +y into -x; then moved to x = 5.
+  Eigen::Vector3d lo = m.vertices[0], hi = m.vertices[0];
+  for (const auto& v : m.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  EXPECT_TRUE(lo.isApprox(Eigen::Vector3d(3, 0, 0), 1e-12)) << lo.transpose();
+  EXPECT_TRUE(hi.isApprox(Eigen::Vector3d(5, 2, 2), 1e-12)) << hi.transpose();
 }
 
 TEST_F(Repulsion, RepulsionNeedsGeometry) {
