@@ -57,6 +57,21 @@ std::string_view to_string(EventKind k) {
   return "?";
 }
 
+SessionDescription describe(const Scenario& scenario, const std::string& session_id) {
+  SessionDescription d;
+  d.session_id = session_id;
+  d.scenario = scenario.name;
+  d.mode = scenario.mode;
+  d.delta_pos = scenario.delta_pos;
+  d.delta_or = scenario.delta_or;
+  d.model = scenario.model;
+  d.agents = scenario.agents;
+  std::sort(d.agents.begin(), d.agents.end(),
+            [](const AgentSpec& a, const AgentSpec& b) { return a.id < b.id; });
+  d.goal = scenario.goal;
+  return d;
+}
+
 int exit_code(const Scenario& scenario, const SessionResult& result) {
   switch (result.reason) {
     case StopReason::TargetReached:
@@ -347,15 +362,7 @@ struct Session::Impl {
     const auto started = Clock::now();
     open_results();
 
-    SessionDescription d;
-    d.session_id = s.options_.session_id;
-    d.scenario = sc.name;
-    d.mode = sc.mode;
-    d.delta_pos = sc.delta_pos;
-    d.delta_or = sc.delta_or;
-    d.model = sc.model;
-    d.agents = bb.agents();
-    d.goal = sc.goal;
+    const SessionDescription d = describe(sc, s.options_.session_id);
     s.bus_.publish_description(d);
     log("dmu-blackboard: scenario '" + sc.name + "' (" + std::string(to_string(sc.mode)) +
         "), session " + d.session_id + ", " + std::to_string(bb.agents().size()) + " agents, " +

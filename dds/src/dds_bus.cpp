@@ -197,8 +197,8 @@ fdds::DataReaderQos reader_qos(Durability durability, int depth, bool liveliness
 }
 
 // Geometry: every chunk kept for late joiners, memory taken as samples come (they are large).
-fdds::DataWriterQos geometry_writer_qos() {
-  fdds::DataWriterQos q = writer_qos(Durability::TransientLocal, 1);
+template <class Qos>
+Qos keep_every_chunk(Qos q) {
   q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
   q.resource_limits().max_samples = 200000;
   q.resource_limits().max_instances = 1;
@@ -206,15 +206,11 @@ fdds::DataWriterQos geometry_writer_qos() {
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
   return q;
 }
-
+fdds::DataWriterQos geometry_writer_qos() {
+  return keep_every_chunk(writer_qos(Durability::TransientLocal, 1));
+}
 fdds::DataReaderQos geometry_reader_qos() {
-  fdds::DataReaderQos q = reader_qos(Durability::TransientLocal, 1);
-  q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
-  q.resource_limits().max_samples = 200000;
-  q.resource_limits().max_instances = 1;
-  q.resource_limits().max_samples_per_instance = 200000;
-  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
-  return q;
+  return keep_every_chunk(reader_qos(Durability::TransientLocal, 1));
 }
 
 // Takes every valid sample from a reader and hands each to `f`.

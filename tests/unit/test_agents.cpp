@@ -9,18 +9,6 @@
 namespace dmu {
 namespace {
 
-SessionDescription describe(const Scenario& s) {
-  SessionDescription d;
-  d.session_id = "s";
-  d.scenario = s.name;
-  d.delta_pos = s.delta_pos;
-  d.delta_or = s.delta_or;
-  d.model = s.model;
-  d.agents = s.agents;
-  d.goal = s.goal;
-  return d;
-}
-
 StateData state_at(double x, double y, double theta, double dpos = 0.02, double dor = 0.035) {
   StateData st;
   st.session_id = "s";
@@ -39,7 +27,7 @@ double delta_of(const Contribution& c, const std::string& dof) {
 class AttractionTest : public ::testing::Test {
  protected:
   Scenario scenario = parse_scenario(builtin_scenario_text(), "<built-in>");
-  SessionDescription d = describe(scenario);
+  SessionDescription d = describe(scenario, "s");
   std::size_t index(const std::string& id) const {
     for (std::size_t i = 0; i < d.agents.size(); ++i)
       if (d.agents[i].id == id) return i;

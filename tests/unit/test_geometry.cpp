@@ -109,10 +109,11 @@ facet normal -1 0 0
 endfacet
 endsolid tet
 )";
-  std::ofstream(dir / "tet.ply") << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
-                                    "property float y\nproperty float z\nelement face 4\n"
-                                    "property list uchar int vertex_indices\nend_header\n"
-                                    "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
+  std::ofstream(dir / "tet.ply")
+      << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+         "property float y\nproperty float z\nelement face 4\n"
+         "property list uchar int vertex_indices\nend_header\n"
+         "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
   std::ofstream(dir / "tet.gltf")
       << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}], )"
          R"("meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}], "buffers": [{"byteLength": 72, )"

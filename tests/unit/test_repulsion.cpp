@@ -37,18 +37,6 @@ agents:
   - {id: attraction, kind: attraction, actor: part, dofs: [x, y, z]}
 )";
 
-SessionDescription describe(const Scenario& s) {
-  SessionDescription d;
-  d.session_id = "s";
-  d.scenario = s.name;
-  d.delta_pos = s.delta_pos;
-  d.delta_or = s.delta_or;
-  d.model = s.model;
-  d.agents = s.agents;
-  d.goal = s.goal;
-  return d;
-}
-
 class Repulsion : public ::testing::Test {
  protected:
   Scenario s = parse_scenario(kScene, "box-out.yaml");
@@ -106,9 +94,9 @@ TEST_F(Repulsion, GradientMatchesFullQueriesAndAFinerDifference) {
 }
 
 TEST_F(Repulsion, AgentPushesOutAndIsSilentWithoutCollision) {
-  const auto d = describe(s);
-  auto agent = make_agent(d, 0);
-  ASSERT_EQ(d.agents[0].kind, "repulsion");
+  const auto d = describe(s, "s");
+  ASSERT_EQ(d.agents[1].id, "repulsion");  // sorted by id
+  auto agent = make_agent(d, 1);
   StateData st;
   st.session_id = "s";
   st.q = s.start;
@@ -164,8 +152,9 @@ TEST_F(Repulsion, MeshBodiesTakeUnitScaleAndPose) {
                                         "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
   std::string text = kScene;
   const std::string from = "box: {size: [1, 1, 1]}}";
-  text.replace(text.find(from), from.size(),
-               "mesh: {file: dmu-tet.obj, unit: mm, scale: 2}, pose: {xyz: [5, 0, 0], rpy: [0, 0, 90]}}");
+  text.replace(
+      text.find(from), from.size(),
+      "mesh: {file: dmu-tet.obj, unit: mm, scale: 2}, pose: {xyz: [5, 0, 0], rpy: [0, 0, 90]}}");
   const Scenario t = parse_scenario(text, "t.yaml", dir);
   const Mesh& m = *t.model.bodies[1].mesh;
   // 1000 mm * 2 = 2 m edges; yaw 90° turns +x into +y and +y into -x; then moved to x = 5.
@@ -179,9 +168,9 @@ TEST_F(Repulsion, MeshBodiesTakeUnitScaleAndPose) {
 }
 
 TEST_F(Repulsion, RepulsionNeedsGeometry) {
-  auto d = describe(s);
+  auto d = describe(s, "s");
   std::erase_if(d.model.bodies, [](const Body& b) { return b.actor == "part"; });
-  EXPECT_THROW(make_agent(d, 0), AgentConfigError);
+  EXPECT_THROW(make_agent(d, 1), AgentConfigError);
 }
 
 }  // namespace

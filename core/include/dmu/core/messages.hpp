@@ -25,6 +25,9 @@ struct SessionDescription {
   std::optional<Goal> goal;
 };
 
+// The description of a session of `scenario`, agents sorted by id (the summation order).
+SessionDescription describe(const Scenario& scenario, const std::string& session_id);
+
 struct StateData {
   std::string session_id;
   std::uint64_t tick = 0;
