@@ -33,6 +33,7 @@ find_package(CLI11 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fcl REQUIRED)
 find_package(assimp REQUIRED)
+find_package(urdfdom REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(core)

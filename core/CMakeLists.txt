@@ -16,8 +16,9 @@ add_library(dmu_core STATIC
   src/geometry.cpp
   src/collision.cpp
   src/scene_collision.cpp
-  src/ompl_import.cpp)
+  src/ompl_import.cpp
+  src/kinematics.cpp)
 add_library(dmu::core ALIAS dmu_core)
 target_include_directories(dmu_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dmu_core PUBLIC yaml-cpp Eigen3::Eigen fcl Threads::Threads
-  PRIVATE assimp::assimp dmu::warnings)
+  PRIVATE assimp::assimp urdfdom::urdfdom_model dmu::warnings)

@@ -9,6 +9,7 @@ packages=(
   libyaml-cpp-dev                                           # scenario files
   libeigen3-dev libfcl-dev libccd-dev                       # geometry, bounding-volume hierarchies
   libassimp-dev                                             # mesh files
+  liburdfdom-dev                                            # kinematic trees (URDF)
   libcli11-dev                                              # command lines
   libgtest-dev                                              # tests
 )
