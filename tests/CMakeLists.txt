@@ -11,7 +11,8 @@ add_executable(dmu_unit_tests
   unit/test_kinematics.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
-target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}")
+target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"
+  DMU_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 gtest_discover_tests(dmu_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
 
 # Integration: real dmu-blackboard and dmu-agent processes over Fast DDS, one domain per test.

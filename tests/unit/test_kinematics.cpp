@@ -116,5 +116,28 @@ TEST(Kinematics, BadUrdfIsAClearError) {
   EXPECT_THROW(KinematicModel::from_urdf_file("/nonexistent.urdf"), std::invalid_argument);
 }
 
+// The project's manikin: enough DOFs for the carrying task, and the anthropometry it claims.
+TEST(Kinematics, ManikinModelHasItsAnthropometry) {
+  const auto m = KinematicModel::from_urdf_file(DMU_MODELS_DIR "/manikin/manikin.urdf");
+  EXPECT_GE(m.dof_count() + 3, 23u);  // with the root's x, y, theta
+  KinematicData data;
+  forward_kinematics(m, Eigen::Isometry3d::Identity(), std::vector<double>(m.dof_count(), 0.0), data);
+  const auto eye = data.link_pose[*m.link_index("eye")];
+  EXPECT_NEAR(eye.translation().z(), 0.936 * 1.755, 2e-5);  // the URDF keeps 10 µm
+  EXPECT_TRUE(eye.linear().col(1).isApprox(Eigen::Vector3d::UnitY()));  // looking forward
+  for (const char* foot : {"left_foot", "right_foot"})
+    EXPECT_NEAR(data.link_pose[*m.link_index(foot)].translation().z(), 0.039 * 1.755, 2e-5);
+  // Head limits are the physiological maxima: flexion 50°, extension 45°, axial 80°.
+  const auto& flex = m.dof_joint(*m.dof_index("head_flexion"));
+  EXPECT_NEAR(flex.upper * 180 / M_PI, 50, 1e-3);
+  EXPECT_NEAR(flex.lower * 180 / M_PI, -45, 1e-3);
+  EXPECT_NEAR(m.dof_joint(*m.dof_index("head_rotation")).upper * 180 / M_PI, 80, 1e-3);
+  // Positive flexion looks down.
+  std::vector<double> q(m.dof_count(), 0.0);
+  q[*m.dof_index("head_flexion")] = 0.3;
+  forward_kinematics(m, Eigen::Isometry3d::Identity(), q, data);
+  EXPECT_LT(data.link_pose[*m.link_index("eye")].linear().col(1).z(), -0.2);
+}
+
 }  // namespace
 }  // namespace dmu
