@@ -32,6 +32,52 @@ Eigen::Isometry3d to_isometry(const urdf::Pose& p, const std::string& source,
 
 }  // namespace
 
+namespace {
+
+std::vector<LinkShape> collision_shapes(const urdf::Link& link, const std::string& source) {
+  std::vector<LinkShape> shapes;
+  std::vector<urdf::CollisionSharedPtr> all = link.collision_array;
+  if (all.empty() && link.collision) all.push_back(link.collision);
+  for (const auto& c : all) {
+    if (!c || !c->geometry) continue;
+    LinkShape s;
+    s.origin = to_isometry(c->origin, source, "link '" + link.name + "' collision");
+    switch (c->geometry->type) {
+      case urdf::Geometry::BOX: {
+        const auto& b = static_cast<const urdf::Box&>(*c->geometry);
+        s.kind = LinkShape::Kind::Box;
+        s.size = Eigen::Vector3d(b.dim.x, b.dim.y, b.dim.z);
+        break;
+      }
+      case urdf::Geometry::SPHERE:
+        s.kind = LinkShape::Kind::Sphere;
+        s.size.x() = static_cast<const urdf::Sphere&>(*c->geometry).radius;
+        break;
+      case urdf::Geometry::CYLINDER: {
+        const auto& y = static_cast<const urdf::Cylinder&>(*c->geometry);
+        s.kind = LinkShape::Kind::Cylinder;
+        s.size = Eigen::Vector3d(y.radius, y.length, 0);
+        break;
+      }
+      case urdf::Geometry::MESH: {
+        const auto& m = static_cast<const urdf::Mesh&>(*c->geometry);
+        s.kind = LinkShape::Kind::Mesh;
+        s.mesh_file = m.filename;
+        s.mesh_scale = Eigen::Vector3d(m.scale.x, m.scale.y, m.scale.z);
+        break;
+      }
+      default:
+        continue;
+    }
+    if (!s.size.allFinite() || !s.mesh_scale.allFinite())
+      fail(source, "link '" + link.name + "': a collision shape has a non-finite size");
+    shapes.push_back(std::move(s));
+  }
+  return shapes;
+}
+
+}  // namespace
+
 KinematicModel KinematicModel::from_urdf(const std::string& xml, const std::string& source) {
   // urdfdom reports its errors through console_bridge and returns null.
   const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(xml);
@@ -41,7 +87,8 @@ KinematicModel KinematicModel::from_urdf(const std::string& xml, const std::stri
   m.name_ = urdf->getName();
   // Breadth-first from the root: parents come before their children.
   std::deque<urdf::LinkConstSharedPtr> queue = {urdf->getRoot()};
-  m.links_.push_back(KinematicLink{urdf->getRoot()->name, std::nullopt});
+  m.links_.push_back(KinematicLink{urdf->getRoot()->name, std::nullopt,
+                                   collision_shapes(*urdf->getRoot(), source)});
   while (!queue.empty()) {
     const auto link = queue.front();
     queue.pop_front();
@@ -86,7 +133,8 @@ KinematicModel KinematicModel::from_urdf(const std::string& xml, const std::stri
       const auto child = j->child_link_name;
       if (m.link_index(child)) fail(source, where + ": link '" + child + "' has two parents");
       joint.child_link = m.links_.size();
-      m.links_.push_back(KinematicLink{child, m.joints_.size()});
+      m.links_.push_back(
+          KinematicLink{child, m.joints_.size(), collision_shapes(*urdf->getLink(child), source)});
       if (joint.type != JointType::Fixed) {
         joint.dof = m.dof_joints_.size();
         m.dof_joints_.push_back(m.joints_.size());

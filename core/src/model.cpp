@@ -4,12 +4,18 @@
 #include <cmath>
 #include <numbers>
 
+#include "dmu/core/kinematics.hpp"
+
 namespace dmu {
 
 std::optional<std::size_t> Actor::dof_index(std::string_view dof) const {
   for (std::size_t i = 0; i < dofs.size(); ++i)
     if (dofs[i].name == dof) return i;
   return std::nullopt;
+}
+
+std::size_t Actor::root_dof_count() const {
+  return kinematics ? dofs.size() - kinematics->dof_count() : dofs.size();
 }
 
 std::optional<std::size_t> SceneModel::actor_index(std::string_view actor) const {
@@ -33,7 +39,7 @@ std::size_t SceneModel::dof_count() const {
 Eigen::Isometry3d root_pose(const Actor& actor, const std::vector<double>& q) {
   double v[6] = {0, 0, 0, 0, 0, 0};  // x y z roll pitch yaw
   static const char* names[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
-  for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
+  for (std::size_t d = 0; d < actor.root_dof_count(); ++d) {
     const std::string& n = actor.dofs[d].name;
     for (int k = 0; k < 6; ++k)
       if (n == names[k]) v[k] = q[d];
@@ -46,6 +52,20 @@ Eigen::Isometry3d root_pose(const Actor& actor, const std::vector<double>& q) {
                    Eigen::AngleAxisd(v[3], Eigen::Vector3d::UnitX()))
                       .toRotationMatrix();
   return pose;
+}
+
+void frame_poses(const Actor& actor, const std::vector<double>& q,
+                 std::vector<Eigen::Isometry3d>& out) {
+  const Eigen::Isometry3d root = root_pose(actor, q);
+  if (!actor.kinematics) {
+    out.assign(1, root);
+    return;
+  }
+  thread_local KinematicData data;
+  thread_local std::vector<double> joints;
+  joints.assign(q.begin() + static_cast<std::ptrdiff_t>(actor.root_dof_count()), q.end());
+  forward_kinematics(*actor.kinematics, root, joints, data);
+  out = data.link_pose;
 }
 
 double wrap_angle(double radians) {

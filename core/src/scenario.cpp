@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "dmu/core/geometry.hpp"
+#include "dmu/core/kinematics.hpp"
 
 namespace dmu {
 
@@ -333,8 +334,82 @@ class Parser {
     return body;
   }
 
+  // An articulated actor: the URDF's movable joints become DOFs after the root ones, its links'
+  // collision shapes become bodies hanging from those links.
+  void add_urdf(const YAML::Node& n, Actor& actor, std::vector<Body>& bodies) const {
+    const std::filesystem::path file = text(n, "urdf");
+    const std::filesystem::path path = file.is_absolute() ? file : base_dir_ / file;
+    std::ifstream in(path);
+    if (!in) fail(n, "cannot open the URDF file " + path.string());
+    std::ostringstream xml;
+    xml << in.rdbuf();
+    std::shared_ptr<const KinematicModel> kin;
+    try {
+      kin = std::make_shared<const KinematicModel>(
+          KinematicModel::from_urdf(xml.str(), path.string()));
+    } catch (const std::invalid_argument& e) {
+      fail(n, e.what());
+    }
+    for (std::size_t d = 0; d < kin->dof_count(); ++d) {
+      const KinematicJoint& j = kin->dof_joint(d);
+      if (actor.dof_index(j.name))
+        fail(n, "URDF joint '" + j.name + "' has the name of a root DOF of '" + actor.name + "'");
+      for (char ch : j.name)
+        if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
+          fail(n, "URDF joint '" + j.name +
+                      "': DOF names may hold only letters, digits, '_', '-' and '.'");
+      Dof dof;
+      dof.name = j.name;
+      dof.kind = j.type == JointType::Prismatic ? DofKind::Translational : DofKind::Rotational;
+      dof.continuous = j.type == JointType::Continuous;
+      dof.lower = dof.continuous ? -std::numbers::pi : j.lower;
+      dof.upper = dof.continuous ? std::numbers::pi : j.upper;
+      if (!dof.continuous && !(dof.lower < dof.upper))
+        fail(n, "URDF joint '" + j.name + "' has an empty range [lower, upper]");
+      actor.dofs.push_back(std::move(dof));
+    }
+    for (const auto& link : kin->links()) {
+      for (std::size_t k = 0; k < link.collision.size(); ++k) {
+        const LinkShape& shape = link.collision[k];
+        Mesh mesh;
+        const std::string where = path.string() + ": link '" + link.name + "'";
+        try {
+          switch (shape.kind) {
+            case LinkShape::Kind::Box:
+              mesh = make_box(shape.size);
+              break;
+            case LinkShape::Kind::Sphere:
+              mesh = make_sphere(shape.size.x(), 24);
+              break;
+            case LinkShape::Kind::Cylinder:
+              mesh = make_cylinder(shape.size.x(), shape.size.y(), 24);
+              break;
+            case LinkShape::Kind::Mesh: {
+              const std::filesystem::path mf = shape.mesh_file;
+              mesh = load_mesh_file(mf.is_absolute() ? mf : path.parent_path() / mf);
+              for (auto& v : mesh.vertices) v = v.cwiseProduct(shape.mesh_scale);
+              break;
+            }
+          }
+          transform(mesh, shape.origin);
+          validate_mesh(mesh, where);
+        } catch (const GeometryError& e) {
+          fail(n, where + ": " + e.what());
+        }
+        Body b;
+        b.name = actor.name + "." + link.name + (k ? "." + std::to_string(k) : "");
+        b.actor = actor.name;
+        b.link = link.name;
+        b.mesh = std::make_shared<const Mesh>(std::move(mesh));
+        bodies.push_back(std::move(b));
+      }
+    }
+    actor.kinematics = std::move(kin);
+    actor.urdf = xml.str();
+  }
+
   void parse_actor(const YAML::Node& a, Scenario& s) const {
-    only_keys(a, {"name", "dofs", "start", "geometry"}, "an actor");
+    only_keys(a, {"name", "dofs", "start", "geometry", "urdf"}, "an actor");
     Actor actor;
     actor.name = identifier(require(a, "name", "an actor"), "actor name");
     if (s.model.actor_index(actor.name)) fail(a, "two actors named '" + actor.name + "'");
@@ -368,6 +443,8 @@ class Parser {
       }
       actor.dofs.push_back(std::move(dof));
     }
+    std::vector<Body> link_bodies;
+    if (a["urdf"]) add_urdf(a["urdf"], actor, link_bodies);
     std::vector<double> q(actor.dofs.size(), 0.0);
     for (std::size_t i = 0; i < actor.dofs.size(); ++i) {
       const Dof& dof = actor.dofs[i];
@@ -391,6 +468,7 @@ class Parser {
           q[*di] = v;
       }
     }
+    for (auto& b : link_bodies) s.model.bodies.push_back(std::move(b));
     if (const auto g = a["geometry"]) {
       if (!g.IsSequence())
         fail(g, "geometry of actor '" + actor.name + "' must be a list of bodies");

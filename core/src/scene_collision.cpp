@@ -2,28 +2,52 @@
 
 #include <algorithm>
 #include <cassert>
+#include <map>
+
+#include "dmu/core/kinematics.hpp"
 
 namespace dmu {
+
+namespace {
+
+// The frame a body hangs from: 0 for a rigid actor's root, else its link's index.
+std::size_t frame_of(const Actor& actor, const Body& body) {
+  if (!actor.kinematics || body.link.empty()) return 0;
+  const auto link = actor.kinematics->link_index(body.link);
+  if (!link)
+    throw GeometryError("body '" + body.name + "' hangs from unknown link '" + body.link +
+                        "' of actor '" + actor.name + "'");
+  return *link;
+}
+
+}  // namespace
 
 ActorCollision::ActorCollision(const SceneModel& model, std::size_t actor)
     : actors_(model.actors), actor_(actor) {
   assert(actor < model.actors.size());
-  Mesh mine, statics;
-  std::vector<Mesh> others(model.actors.size());
+  Mesh statics;
+  std::map<std::pair<std::size_t, std::size_t>, Mesh> by_frame;  // (actor, frame) -> mesh
   for (const auto& body : model.bodies) {
     if (body.actor.empty()) {
       append(statics, *body.mesh);
     } else if (const auto a = model.actor_index(body.actor)) {
-      append(*a == actor ? mine : others[*a], *body.mesh);
+      append(by_frame[{*a, frame_of(model.actors[*a], body)}], *body.mesh);
     }
   }
-  if (mine.triangles.empty()) return;
-  mobile_.emplace(std::move(mine));
+  for (auto& [key, mesh] : by_frame) {
+    if (key.first == actor)
+      parts_.push_back(Part{CollisionModel(std::move(mesh)), key.second});
+    else
+      obstacles_.push_back(Obstacle{CollisionModel(std::move(mesh)), key.first, key.second});
+  }
   if (!statics.triangles.empty())
-    obstacles_.push_back(Obstacle{CollisionModel(std::move(statics)), {}});
-  for (std::size_t a = 0; a < others.size(); ++a)
-    if (!others[a].triangles.empty())
-      obstacles_.push_back(Obstacle{CollisionModel(std::move(others[a])), a});
+    obstacles_.push_back(Obstacle{CollisionModel(std::move(statics)), {}, 0});
+  if (!parts_.empty()) {
+    std::vector<double> neutral(actors_[actor].dofs.size(), 0.0);
+    std::vector<Eigen::Isometry3d> frames;
+    frame_poses(actors_[actor], neutral, frames);
+    size_ = std::max(2.0 * reach(frames), 1e-9);
+  }
 }
 
 std::size_t ActorCollision::obstacle_triangles() const {
@@ -34,28 +58,41 @@ std::size_t ActorCollision::obstacle_triangles() const {
 
 Eigen::Isometry3d ActorCollision::obstacle_pose(const Obstacle& o, const Configuration& q) const {
   if (!o.actor) return Eigen::Isometry3d::Identity();
-  return root_pose(actors_[*o.actor], q[*o.actor]);
+  thread_local std::vector<Eigen::Isometry3d> frames;
+  frame_poses(actors_[*o.actor], q[*o.actor], frames);
+  return frames[o.frame];
+}
+
+double ActorCollision::reach(const std::vector<Eigen::Isometry3d>& frames) const {
+  const Eigen::Vector3d origin = frames[0].translation();
+  double r = 0.0;
+  for (const auto& p : parts_)
+    r = std::max(r, (frames[p.frame].translation() - origin).norm() + p.model.radius());
+  return r;
 }
 
 CollisionResult ActorCollision::evaluate(const Configuration& q, bool want_segments) const {
   CollisionResult total;
-  if (!mobile_) return total;
-  const Eigen::Isometry3d pose = root_pose(actors_[actor_], q[actor_]);
+  if (parts_.empty()) return total;
+  std::vector<Eigen::Isometry3d> frames;
+  frame_poses(actors_[actor_], q[actor_], frames);
   for (const auto& o : obstacles_) {
-    auto r = collision_length(*mobile_, pose, o.model, obstacle_pose(o, q), want_segments);
-    total.length += r.length;
-    total.crossing_pairs += r.crossing_pairs;
-    total.touching_pairs += r.touching_pairs;
-    for (auto& s : r.segments) total.segments.push_back(s);
+    const Eigen::Isometry3d opose = obstacle_pose(o, q);
+    for (const auto& p : parts_) {
+      auto r = collision_length(p.model, frames[p.frame], o.model, opose, want_segments);
+      total.length += r.length;
+      total.crossing_pairs += r.crossing_pairs;
+      total.touching_pairs += r.touching_pairs;
+      for (auto& s : r.segments) total.segments.push_back(s);
+    }
   }
   return total;
 }
 
 double ActorCollision::default_step(std::size_t dof) const {
-  const double size = mobile_ ? std::max(mobile_->mesh().extent(), 1e-9) : 1.0;
-  const double h = 1e-3 * size;
+  const double h = 1e-3 * size_;
   if (actors_[actor_].dofs[dof].kind == DofKind::Translational) return h;
-  return h / std::max(mobile_ ? mobile_->radius() : 1.0, 1e-9);
+  return h / (0.5 * size_);
 }
 
 CollisionGradient ActorCollision::gradient(const Configuration& q,
@@ -65,43 +102,58 @@ CollisionGradient ActorCollision::gradient(const Configuration& q,
   assert(dofs.size() == steps.size());
   CollisionGradient g;
   g.gradient.assign(dofs.size(), 0.0);
-  if (!mobile_) return g;
+  if (parts_.empty()) return g;
   const Actor& actor = actors_[actor_];
-  // The largest displacement of any point of the mobile over the perturbations.
+  std::vector<Eigen::Isometry3d> frames;
+  frame_poses(actor, q[actor_], frames);
+  // The largest displacement of any point of the actor over the perturbations: a root
+  // rotation turns points at most `reach` from its axis, a joint at most twice that.
+  const double r = reach(frames);
   double margin = 0.0;
-  for (std::size_t k = 0; k < dofs.size(); ++k)
-    margin = std::max(margin, actor.dofs[dofs[k]].kind == DofKind::Translational
-                                  ? steps[k]
-                                  : steps[k] * mobile_->radius());
-  margin *= 1.0 + 1e-9;
-  const Eigen::Isometry3d pose = root_pose(actor, q[actor_]);
-  ws.pairs.resize(obstacles_.size());
-  std::vector<Eigen::Isometry3d> poses(obstacles_.size());
-  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    poses[i] = obstacle_pose(obstacles_[i], q);
-    find_candidate_pairs(*mobile_, pose, obstacles_[i].model, poses[i], margin, ws.pairs[i]);
-    g.candidate_pairs += ws.pairs[i].size();
+  for (std::size_t k = 0; k < dofs.size(); ++k) {
+    const bool translational = actor.dofs[dofs[k]].kind == DofKind::Translational;
+    const bool root = dofs[k] < actor.root_dof_count();
+    margin = std::max(margin, translational ? steps[k] : steps[k] * (root ? r : 2.0 * r));
   }
-  auto length_at = [&](const Eigen::Isometry3d& p, std::size_t* crossing) {
-    double l = 0.0;
-    for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-      const auto r = evaluate_pairs(*mobile_, p, obstacles_[i].model, poses[i], ws.pairs[i]);
-      l += r.length;
-      if (crossing) *crossing += r.crossing_pairs;
+  margin *= 1.0 + 1e-9;
+  const std::size_t n = parts_.size() * obstacles_.size();
+  ws.pairs.resize(n);
+  std::vector<Eigen::Isometry3d> opose(obstacles_.size());
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) opose[i] = obstacle_pose(obstacles_[i], q);
+  for (std::size_t i = 0; i < obstacles_.size(); ++i)
+    for (std::size_t p = 0; p < parts_.size(); ++p) {
+      auto& pairs = ws.pairs[i * parts_.size() + p];
+      find_candidate_pairs(parts_[p].model, frames[parts_[p].frame], obstacles_[i].model, opose[i],
+                           margin, pairs);
+      g.candidate_pairs += pairs.size();
     }
+  auto length_at = [&](const std::vector<Eigen::Isometry3d>& f, std::size_t* crossing) {
+    double l = 0.0;
+    for (std::size_t i = 0; i < obstacles_.size(); ++i)
+      for (std::size_t p = 0; p < parts_.size(); ++p) {
+        const auto& pairs = ws.pairs[i * parts_.size() + p];
+        if (pairs.empty()) continue;
+        const auto res = evaluate_pairs(parts_[p].model, f[parts_[p].frame], obstacles_[i].model,
+                                        opose[i], pairs);
+        l += res.length;
+        if (crossing) *crossing += res.crossing_pairs;
+      }
     ++g.evaluations;
     return l;
   };
-  g.length = length_at(pose, &g.crossing_pairs);
+  g.length = length_at(frames, &g.crossing_pairs);
   if (g.length == 0.0) return g;
   ws.q = q[actor_];
+  std::vector<Eigen::Isometry3d> moved;
   for (std::size_t k = 0; k < dofs.size(); ++k) {
     const std::size_t d = dofs[k];
     const double q0 = ws.q[d];
     ws.q[d] = q0 + steps[k];
-    const double plus = length_at(root_pose(actor, ws.q), nullptr);
+    frame_poses(actor, ws.q, moved);
+    const double plus = length_at(moved, nullptr);
     ws.q[d] = q0 - steps[k];
-    const double minus = length_at(root_pose(actor, ws.q), nullptr);
+    frame_poses(actor, ws.q, moved);
+    const double minus = length_at(moved, nullptr);
     ws.q[d] = q0;
     g.gradient[k] = (plus - minus) / (2.0 * steps[k]);
   }

@@ -123,6 +123,7 @@ struct Session::Impl {
   Clock::time_point first_tick{};
   // The goal counts only collision-free when the goal actor has geometry.
   std::optional<ActorCollision> goal_collision;
+  std::size_t collision_actor = 0;
   Clock::time_point state_published{};
   std::vector<float> latencies_us;  // a sample per accepted contribution
 
@@ -399,9 +400,15 @@ struct Session::Impl {
       if (!sc.goal) return std::nullopt;
       return goal_distance(bb.model(), bb.configuration(), *sc.goal);
     };
-    if (sc.goal) {
-      goal_collision.emplace(bb.model(), *bb.model().actor_index(sc.goal->actor));
-      if (!goal_collision->has_geometry()) goal_collision.reset();
+    // The actor whose collisions the session reports: the goal's, else the first with a body.
+    for (std::size_t a = 0; a < bb.model().actors.size(); ++a) {
+      if (sc.goal && bb.model().actors[a].name != sc.goal->actor) continue;
+      goal_collision.emplace(bb.model(), a);
+      if (goal_collision->has_geometry()) {
+        collision_actor = a;
+        break;
+      }
+      goal_collision.reset();
     }
     auto reached = [&](double dist) {
       if (dist > sc.goal->tolerance) return false;
@@ -504,6 +511,7 @@ struct Session::Impl {
       const auto c = goal_collision->evaluate(bb.configuration());
       result.collision_length = c.length;
       result.crossing_pairs = c.crossing_pairs;
+      result.collision_actor = bb.model().actors[collision_actor].name;
     }
     result.wall_seconds = seconds_since(started);
     if (first_tick != Clock::time_point{}) result.tick_seconds = seconds_since(first_tick);
@@ -597,7 +605,7 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
   os << "\n";
   if (r.collision_length) {
     if (r.crossing_pairs == 0)
-      os << "collision: none (" << scenario.goal->actor << " against the scene)\n";
+      os << "collision: none (" << r.collision_actor << " against the scene)\n";
     else
       os << "collision: " << std::setprecision(4) << *r.collision_length
          << " m of intersection line, " << r.crossing_pairs << " crossing triangle pairs\n";
@@ -629,6 +637,8 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
     os << "  " << actor.name << ":";
     for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
       const double v = r.final_configuration[a][d];
+      // An articulated actor has many joints: show the root and the joints that moved.
+      if (d >= actor.root_dof_count() && v == 0.0) continue;
       if (actor.dofs[d].kind == DofKind::Rotational)
         os << " " << actor.dofs[d].name << "=" << std::setprecision(4) << v * 180 / std::numbers::pi
            << " deg";

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "dmu/core/geometry.hpp"
+#include "dmu/core/kinematics.hpp"
 
 namespace dmu::dds {
 
@@ -16,6 +17,7 @@ msg::SceneDescription to_msg(const SessionDescription& d) {
   for (const auto& a : d.model.actors) {
     msg::ActorDesc am;
     am.name(a.name);
+    am.urdf(a.urdf);
     for (const auto& dof : a.dofs) {
       msg::DofDesc dm;
       dm.name(dof.name);
@@ -51,6 +53,7 @@ msg::SceneDescription to_msg(const SessionDescription& d) {
     msg::BodyDesc bm;
     bm.name(b.name);
     bm.actor(b.actor);
+    bm.link(b.link);
     bm.allow_non_manifold(b.allow_non_manifold);
     bm.vertex_count(static_cast<std::uint32_t>(b.mesh->vertices.size()));
     bm.triangle_count(static_cast<std::uint32_t>(b.mesh->triangles.size()));
@@ -75,6 +78,12 @@ SessionDescription from_msg(const msg::SceneDescription& m) {
   for (const auto& am : m.actors()) {
     Actor a;
     a.name = am.name();
+    if (!am.urdf().empty()) {
+      // Throws std::invalid_argument for a URDF this build cannot drive.
+      a.urdf = am.urdf();
+      a.kinematics = std::make_shared<const KinematicModel>(
+          KinematicModel::from_urdf(a.urdf, "actor '" + a.name + "' from the blackboard"));
+    }
     for (const auto& dm : am.dofs())
       a.dofs.push_back(Dof{dm.name(),
                            dm.rotational() ? DofKind::Rotational : DofKind::Translational,
@@ -89,7 +98,8 @@ SessionDescription from_msg(const msg::SceneDescription& m) {
   if (!m.goal().actor().empty())
     d.goal = Goal{m.goal().actor(), m.goal().target(), m.goal().tolerance()};
   for (const auto& bm : m.bodies())
-    d.model.bodies.push_back(Body{bm.name(), bm.actor(), nullptr, bm.allow_non_manifold()});
+    d.model.bodies.push_back(
+        Body{bm.name(), bm.actor(), nullptr, bm.allow_non_manifold(), bm.link()});
   return d;
 }
 

@@ -428,9 +428,14 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
     std::size_t mine = 0;
     for (const auto& c : chunks) mine += c.session_id() == pending->session_id();
     if (mine < pending->geometry_chunks()) return;
-    SessionDescription d = from_msg(*pending);
+    SessionDescription d;
     std::string why;
-    if (!assemble_geometry(*pending, chunks, d, why)) {
+    try {
+      d = from_msg(*pending);
+    } catch (const std::invalid_argument& e) {
+      why = e.what();
+    }
+    if (!why.empty() || !assemble_geometry(*pending, chunks, d, why)) {
       if (why != geometry_error) std::cerr << "dmu: scene geometry refused: " << why << std::endl;
       geometry_error = why;
       return;

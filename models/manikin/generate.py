@@ -76,22 +76,22 @@ link("eye")  # y axis = vision axis y_s
 for side, sx in (("left", -1), ("right", 1)):
     s = side
     joint(f"{s}_shoulder_flexion", "revolute", "thorax", f"{s}_shoulder_1",
-          (sx * biacromial / 2, 0, shoulder_h - lumbar_h - 0.03), (-1, 0, 0), -60 * deg, 180 * deg)
+          (sx * biacromial / 2, 0, shoulder_h - lumbar_h - 0.03), (1, 0, 0), -60 * deg, 180 * deg)
     link(f"{s}_shoulder_1")
     joint(f"{s}_shoulder_abduction", "revolute", f"{s}_shoulder_1", f"{s}_shoulder_2", (0, 0, 0),
-          (0, sx, 0), -30 * deg, 180 * deg)
+          (0, -sx, 0), -30 * deg, 180 * deg)
     link(f"{s}_shoulder_2")
     joint(f"{s}_shoulder_rotation", "revolute", f"{s}_shoulder_2", f"{s}_upper_arm", (0, 0, 0),
           (0, 0, 1), -90 * deg, 90 * deg)
     link(f"{s}_upper_arm", cyl(0.045, upper_arm, (0, 0, -upper_arm / 2)))
     joint(f"{s}_elbow", "revolute", f"{s}_upper_arm", f"{s}_forearm", (0, 0, -upper_arm),
-          (-1, 0, 0), 0, 145 * deg)
+          (1, 0, 0), 0, 145 * deg)
     link(f"{s}_forearm", cyl(0.035, forearm, (0, 0, -forearm / 2)))
     joint(f"{s}_wrist_flexion", "revolute", f"{s}_forearm", f"{s}_wrist", (0, 0, -forearm),
-          (-1, 0, 0), -70 * deg, 80 * deg)
+          (1, 0, 0), -70 * deg, 80 * deg)
     link(f"{s}_wrist")
     joint(f"{s}_wrist_deviation", "revolute", f"{s}_wrist", f"{s}_hand", (0, 0, 0),
-          (0, sx, 0), -20 * deg, 30 * deg)
+          (0, -sx, 0), -20 * deg, 30 * deg)
     link(f"{s}_hand", box((0.03, 0.08, hand), (0, 0, -hand / 2)))
     joint(f"{s}_grip", "fixed", f"{s}_hand", f"{s}_palm", (0, 0, -hand / 2))
     link(f"{s}_palm")  # where a carried part is held

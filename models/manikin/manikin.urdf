@@ -68,12 +68,12 @@
   </joint>
   <joint name="left_shoulder_flexion" type="revolute">
     <parent link="thorax"/><child link="left_shoulder_1"/><origin xyz="-0.20000 0.00000 0.37544"/>
-    <axis xyz="-1.00000 0.00000 0.00000"/>
+    <axis xyz="1.00000 0.00000 0.00000"/>
     <limit lower="-1.04720" upper="3.14159" effort="100" velocity="2"/>
   </joint>
   <joint name="left_shoulder_abduction" type="revolute">
     <parent link="left_shoulder_1"/><child link="left_shoulder_2"/><origin xyz="0.00000 0.00000 0.00000"/>
-    <axis xyz="0.00000 -1.00000 0.00000"/>
+    <axis xyz="0.00000 1.00000 0.00000"/>
     <limit lower="-0.52360" upper="3.14159" effort="100" velocity="2"/>
   </joint>
   <joint name="left_shoulder_rotation" type="revolute">
@@ -83,17 +83,17 @@
   </joint>
   <joint name="left_elbow" type="revolute">
     <parent link="left_upper_arm"/><child link="left_forearm"/><origin xyz="0.00000 0.00000 -0.32643"/>
-    <axis xyz="-1.00000 0.00000 0.00000"/>
+    <axis xyz="1.00000 0.00000 0.00000"/>
     <limit lower="0.00000" upper="2.53073" effort="100" velocity="2"/>
   </joint>
   <joint name="left_wrist_flexion" type="revolute">
     <parent link="left_forearm"/><child link="left_wrist"/><origin xyz="0.00000 0.00000 -0.25623"/>
-    <axis xyz="-1.00000 0.00000 0.00000"/>
+    <axis xyz="1.00000 0.00000 0.00000"/>
     <limit lower="-1.22173" upper="1.39626" effort="100" velocity="2"/>
   </joint>
   <joint name="left_wrist_deviation" type="revolute">
     <parent link="left_wrist"/><child link="left_hand"/><origin xyz="0.00000 0.00000 0.00000"/>
-    <axis xyz="0.00000 -1.00000 0.00000"/>
+    <axis xyz="0.00000 1.00000 0.00000"/>
     <limit lower="-0.34907" upper="0.52360" effort="100" velocity="2"/>
   </joint>
   <joint name="left_grip" type="fixed">
@@ -116,12 +116,12 @@
   </joint>
   <joint name="right_shoulder_flexion" type="revolute">
     <parent link="thorax"/><child link="right_shoulder_1"/><origin xyz="0.20000 0.00000 0.37544"/>
-    <axis xyz="-1.00000 0.00000 0.00000"/>
+    <axis xyz="1.00000 0.00000 0.00000"/>
     <limit lower="-1.04720" upper="3.14159" effort="100" velocity="2"/>
   </joint>
   <joint name="right_shoulder_abduction" type="revolute">
     <parent link="right_shoulder_1"/><child link="right_shoulder_2"/><origin xyz="0.00000 0.00000 0.00000"/>
-    <axis xyz="0.00000 1.00000 0.00000"/>
+    <axis xyz="0.00000 -1.00000 0.00000"/>
     <limit lower="-0.52360" upper="3.14159" effort="100" velocity="2"/>
   </joint>
   <joint name="right_shoulder_rotation" type="revolute">
@@ -131,17 +131,17 @@
   </joint>
   <joint name="right_elbow" type="revolute">
     <parent link="right_upper_arm"/><child link="right_forearm"/><origin xyz="0.00000 0.00000 -0.32643"/>
-    <axis xyz="-1.00000 0.00000 0.00000"/>
+    <axis xyz="1.00000 0.00000 0.00000"/>
     <limit lower="0.00000" upper="2.53073" effort="100" velocity="2"/>
   </joint>
   <joint name="right_wrist_flexion" type="revolute">
     <parent link="right_forearm"/><child link="right_wrist"/><origin xyz="0.00000 0.00000 -0.25623"/>
-    <axis xyz="-1.00000 0.00000 0.00000"/>
+    <axis xyz="1.00000 0.00000 0.00000"/>
     <limit lower="-1.22173" upper="1.39626" effort="100" velocity="2"/>
   </joint>
   <joint name="right_wrist_deviation" type="revolute">
     <parent link="right_wrist"/><child link="right_hand"/><origin xyz="0.00000 0.00000 0.00000"/>
-    <axis xyz="0.00000 1.00000 0.00000"/>
+    <axis xyz="0.00000 -1.00000 0.00000"/>
     <limit lower="-0.34907" upper="0.52360" effort="100" velocity="2"/>
   </joint>
   <joint name="right_grip" type="fixed">

@@ -231,6 +231,26 @@ TEST_F(Processes, MillionTriangleSceneReachesAnAgent) {
       << summary;
 }
 
+// An articulated actor over DDS: the URDF and the link geometry reach the agent, whose
+// repulsion on two arm joints frees the forearm from a shelf.
+TEST_F(Processes, RepulsionOnJointsFreesTheManikinsArm) {
+  const std::string file = std::string(DMU_TEST_SCENARIOS) + "/manikin-arm.yaml";
+  const Scenario s = load_scenario(file);
+  ActorCollision check(s.model, 0);
+  ASSERT_TRUE(check.evaluate(s.start).colliding());
+  auto r = agent("repulsion", "repulsion");
+  auto bb = blackboard("run", {file});
+  const auto code = bb->wait_exit(60s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  EXPECT_NE(bb->output().find("collision: none (manikin against the scene)"), std::string::npos)
+      << bb->output();
+  const auto q = last_configuration(s, read_file(dir_ / "run" / "trajectory.csv"));
+  EXPECT_FALSE(check.evaluate(q).colliding());
+  ASSERT_TRUE(r->wait_exit(20s));
+  EXPECT_NE(r->output().find("(16 bodies, 1380 triangles)"), std::string::npos) << r->output();
+}
+
 TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {
   std::ofstream(dir_ / "bad.yaml") << "name: x\ndelta_pos: -1\n";
   Process bad({DMU_BLACKBOARD_EXE, (dir_ / "bad.yaml").string()}, dir_ / "bad.out");

@@ -18,8 +18,10 @@ SceneModel planar_model() {
             {Dof{"x", DofKind::Translational, -10, 10, false},
              Dof{"y", DofKind::Translational, -10, 10, false},
              Dof{"theta", DofKind::Rotational, -std::numbers::pi, std::numbers::pi, true},
-             Dof{"tilt", DofKind::Rotational, -0.5, 0.5, false}}});
-  m.actors.push_back(Actor{"other", {Dof{"z", DofKind::Translational, 0, 1, false}}});
+             Dof{"tilt", DofKind::Rotational, -0.5, 0.5, false}},
+            nullptr,
+            ""});
+  m.actors.push_back(Actor{"other", {Dof{"z", DofKind::Translational, 0, 1, false}}, nullptr, ""});
   return m;
 }
 

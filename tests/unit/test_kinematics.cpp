@@ -121,9 +121,10 @@ TEST(Kinematics, ManikinModelHasItsAnthropometry) {
   const auto m = KinematicModel::from_urdf_file(DMU_MODELS_DIR "/manikin/manikin.urdf");
   EXPECT_GE(m.dof_count() + 3, 23u);  // with the root's x, y, theta
   KinematicData data;
-  forward_kinematics(m, Eigen::Isometry3d::Identity(), std::vector<double>(m.dof_count(), 0.0), data);
+  forward_kinematics(m, Eigen::Isometry3d::Identity(), std::vector<double>(m.dof_count(), 0.0),
+                     data);
   const auto eye = data.link_pose[*m.link_index("eye")];
-  EXPECT_NEAR(eye.translation().z(), 0.936 * 1.755, 2e-5);  // the URDF keeps 10 µm
+  EXPECT_NEAR(eye.translation().z(), 0.936 * 1.755, 2e-5);              // the URDF keeps 10 µm
   EXPECT_TRUE(eye.linear().col(1).isApprox(Eigen::Vector3d::UnitY()));  // looking forward
   for (const char* foot : {"left_foot", "right_foot"})
     EXPECT_NEAR(data.link_pose[*m.link_index(foot)].translation().z(), 0.039 * 1.755, 2e-5);
@@ -137,6 +138,20 @@ TEST(Kinematics, ManikinModelHasItsAnthropometry) {
   q[*m.dof_index("head_flexion")] = 0.3;
   forward_kinematics(m, Eigen::Isometry3d::Identity(), q, data);
   EXPECT_LT(data.link_pose[*m.link_index("eye")].linear().col(1).z(), -0.2);
+  // Positive shoulder and elbow flexion take the hand forward; positive abduction away from
+  // the body; positive hip flexion lifts the knee forward.
+  auto palm_after = [&](const char* joint, double value, const char* link) {
+    std::vector<double> qj(m.dof_count(), 0.0);
+    qj[*m.dof_index(joint)] = value;
+    forward_kinematics(m, Eigen::Isometry3d::Identity(), qj, data);
+    return data.link_pose[*m.link_index(link)].translation();
+  };
+  EXPECT_GT(palm_after("right_shoulder_flexion", 0.5, "right_palm").y(), 0.2);
+  EXPECT_GT(palm_after("left_shoulder_flexion", 0.5, "left_palm").y(), 0.2);
+  EXPECT_GT(palm_after("right_elbow", 0.5, "right_palm").y(), 0.1);
+  EXPECT_GT(palm_after("right_shoulder_abduction", 0.5, "right_palm").x(), 0.4);
+  EXPECT_LT(palm_after("left_shoulder_abduction", 0.5, "left_palm").x(), -0.4);
+  EXPECT_GT(palm_after("right_hip_flexion", 0.5, "right_shank").y(), 0.1);
 }
 
 }  // namespace

@@ -167,6 +167,52 @@ TEST_F(Repulsion, MeshBodiesTakeUnitScaleAndPose) {
   EXPECT_TRUE(hi.isApprox(Eigen::Vector3d(5, 2, 2), 1e-12)) << hi.transpose();
 }
 
+// An articulated actor: the manikin's links carry their URDF collision shapes, and the
+// gradient over joint DOFs from one traversal equals full queries at the perturbed poses.
+TEST(ArticulatedRepulsion, ManikinArmAgainstAnObstacle) {
+  const std::string text = std::string(R"(name: arm
+delta_pos: 0.01
+delta_or: 1
+environment:
+  - {name: shelf, box: {size: [0.3, 0.6, 0.05]}, pose: {xyz: [0.2, 0.41, 0.95]}}
+actors:
+  - name: manikin
+    urdf: )") + DMU_MODELS_DIR +
+                           R"(/manikin/manikin.urdf
+    dofs:
+      - {name: x, type: translational, lower: -5, upper: 5}
+      - {name: y, type: translational, lower: -5, upper: 5}
+      - {name: theta, type: rotational, continuous: true}
+    start: {right_shoulder_flexion: 10, right_elbow: 20}
+agents:
+  - {id: repulsion, kind: repulsion, actor: manikin, dofs: [x, y, right_shoulder_flexion, right_elbow]}
+)";
+  const Scenario s = parse_scenario(text, "arm.yaml");
+  const Actor& m = s.model.actors[0];
+  ASSERT_TRUE(m.kinematics);
+  EXPECT_EQ(m.root_dof_count(), 3u);
+  EXPECT_EQ(m.dofs.size(), 3u + 24u);
+  EXPECT_EQ(s.model.bodies.size(), 16u);  // 15 links with shapes + the shelf
+  ActorCollision c(s.model, 0);
+  EXPECT_EQ(c.part_count(), 15u);
+  const auto l0 = c.evaluate(s.start);
+  ASSERT_GT(l0.length, 0.0) << "the right forearm should cross the shelf";
+  const std::vector<std::size_t> dofs = {0, 1, *m.dof_index("right_shoulder_flexion"),
+                                         *m.dof_index("right_elbow")};
+  const std::vector<double> steps = {1e-3, 1e-3, 1e-3, 1e-3};
+  CollisionWorkspace ws;
+  const auto g = c.gradient(s.start, dofs, steps, ws);
+  EXPECT_DOUBLE_EQ(g.length, l0.length);
+  for (std::size_t k = 0; k < dofs.size(); ++k) {
+    Configuration plus = s.start, minus = s.start;
+    plus[0][dofs[k]] += steps[k];
+    minus[0][dofs[k]] -= steps[k];
+    const double full = (c.evaluate(plus).length - c.evaluate(minus).length) / (2 * steps[k]);
+    EXPECT_NEAR(g.gradient[k], full, 1e-9 * (1 + std::abs(full))) << "DOF " << dofs[k];
+  }
+  EXPECT_NE(g.gradient[3], 0.0);  // bending the elbow changes the crossing
+}
+
 TEST_F(Repulsion, RepulsionNeedsGeometry) {
   auto d = describe(s, "s");
   std::erase_if(d.model.bodies, [](const Body& b) { return b.actor == "part"; });

@@ -25,9 +25,20 @@ struct KinematicJoint {
   std::optional<std::size_t> dof;                            // index in q, movable joints
 };
 
+// A collision shape of a link, as the URDF gives it (cylinders along z, centred).
+struct LinkShape {
+  enum class Kind { Box, Sphere, Cylinder, Mesh } kind = Kind::Box;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box: sides; sphere: radius in x;
+                                                   // cylinder: radius in x, length in y
+  std::string mesh_file;                           // mesh: the file as written in the URDF
+  Eigen::Vector3d mesh_scale = Eigen::Vector3d::Ones();
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  // in the link frame
+};
+
 struct KinematicLink {
   std::string name;
   std::optional<std::size_t> parent_joint;  // empty for the root
+  std::vector<LinkShape> collision;
 };
 
 class KinematicModel {

@@ -23,11 +23,18 @@ struct Dof {
   bool continuous = false;
 };
 
+class KinematicModel;
+
 struct Actor {
   std::string name;
+  // Root DOFs first (x, y, z, roll, pitch, yaw / theta: the actor frame), then, for an
+  // articulated actor, one DOF per movable URDF joint in the kinematic model's DOF order.
   std::vector<Dof> dofs;
+  std::shared_ptr<const KinematicModel> kinematics;  // empty: a rigid actor
+  std::string urdf;                                  // the URDF text it came from
 
   std::optional<std::size_t> dof_index(std::string_view dof) const;
+  std::size_t root_dof_count() const;
 };
 
 struct Target {
@@ -55,6 +62,7 @@ struct Body {
   std::string actor;  // empty: static, mesh in the world frame
   std::shared_ptr<const Mesh> mesh;
   bool allow_non_manifold = false;
+  std::string link = {};  // articulated actor: the link it hangs from (mesh in the link frame)
 };
 
 struct SceneModel {
@@ -84,6 +92,11 @@ struct AgentSpec {
 // rotation R = Rz(yaw) Ry(pitch) Rx(roll) from roll, pitch, yaw (theta is another name for
 // yaw). DOFs the actor does not have count as zero.
 Eigen::Isometry3d root_pose(const Actor& actor, const std::vector<double>& q);
+
+// World poses of the frames an actor's bodies hang from: for an articulated actor one per
+// link of its kinematic model (forward kinematics from the root pose), else the root pose.
+void frame_poses(const Actor& actor, const std::vector<double>& q,
+                 std::vector<Eigen::Isometry3d>& out);
 
 // Wraps an angle to (-pi, pi].
 double wrap_angle(double radians);

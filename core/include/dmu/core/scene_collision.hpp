@@ -27,12 +27,15 @@ struct CollisionWorkspace {
 
 class ActorCollision {
  public:
-  // Merges the actor's bodies into one model (actor frame) and the static bodies into another
-  // (world frame); each other actor with bodies is a moving obstacle.
+  // The actor's bodies, one collision model per frame they hang from (the root, or each link
+  // of an articulated actor), against the static bodies merged into one model and the bodies
+  // of every other actor, as moving obstacles.
   ActorCollision(const SceneModel& model, std::size_t actor);
 
-  bool has_geometry() const { return mobile_.has_value(); }
-  const CollisionModel& mobile() const { return *mobile_; }
+  bool has_geometry() const { return !parts_.empty(); }
+  // The first part (a rigid actor's only one).
+  const CollisionModel& mobile() const { return parts_.front().model; }
+  std::size_t part_count() const { return parts_.size(); }
   std::size_t obstacle_triangles() const;
 
   CollisionResult evaluate(const Configuration& q, bool want_segments = false) const;
@@ -44,21 +47,29 @@ class ActorCollision {
   CollisionGradient gradient(const Configuration& q, const std::vector<std::size_t>& dofs,
                              const std::vector<double>& steps, CollisionWorkspace& ws) const;
 
-  // Default finite-difference steps: 1/1000 of the mobile's size for translations, the
+  // Default finite-difference steps: 1/1000 of the actor's size for translations, the
   // rotation that moves its farthest point by as much for rotations.
   double default_step(std::size_t dof) const;
 
  private:
+  struct Part {
+    CollisionModel model;
+    std::size_t frame;  // index into frame_poses() of the actor
+  };
   struct Obstacle {
     CollisionModel model;
     std::optional<std::size_t> actor;  // empty: static, world frame
+    std::size_t frame = 0;
   };
   Eigen::Isometry3d obstacle_pose(const Obstacle& o, const Configuration& q) const;
+  // Largest distance of a point of the actor from its root origin, at q.
+  double reach(const std::vector<Eigen::Isometry3d>& frames) const;
 
   std::vector<Actor> actors_;  // a copy: the model this was built from may move
   std::size_t actor_;
-  std::optional<CollisionModel> mobile_;
+  std::vector<Part> parts_;
   std::vector<Obstacle> obstacles_;
+  double size_ = 1.0;  // the actor's extent at its neutral configuration
 };
 
 }  // namespace dmu

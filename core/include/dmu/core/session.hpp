@@ -44,6 +44,7 @@ struct SessionResult {
   std::optional<double> goal_distance;
   // The goal actor against everything else at the end, when it has geometry.
   std::optional<double> collision_length;
+  std::string collision_actor;
   std::size_t crossing_pairs = 0;
   Configuration final_configuration;
   double wall_seconds = 0.0;  // from start-up, agents' joining included

@@ -8,7 +8,8 @@ namespace dmu::dds {
 
 // The description without meshes (bodies carry their sizes); geometry_chunks() is the rest.
 msg::SceneDescription to_msg(const SessionDescription& d);
-// Bodies come back without meshes: assemble_geometry() fills them in.
+// Bodies come back without meshes: assemble_geometry() fills them in. Throws
+// std::invalid_argument when an actor's URDF cannot be read.
 SessionDescription from_msg(const msg::SceneDescription& m);
 
 // Every body's mesh cut into samples of at most about `max_bytes` each.
