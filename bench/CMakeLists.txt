@@ -5,3 +5,9 @@
 dmu_idl_library(dmu_bench_pingpong dmu::bench_pingpong IDL baseline/pingpong.idl)
 add_executable(dmu-bench-baseline baseline/main.cpp)
 target_link_libraries(dmu-bench-baseline PRIVATE dmu::bench_pingpong Threads::Threads dmu::warnings)
+
+# The collision criterion against FCL's own all-contacts query, and its 3-DOF gradient against
+# a naive loop of 7 criteria (bench/collision). A small harness of its own (medians of
+# interleaved rounds); depends on dmu::core (and through it FCL and Eigen).
+add_executable(dmu-bench-collision collision/main.cpp)
+target_link_libraries(dmu-bench-collision PRIVATE dmu::core dmu::warnings)

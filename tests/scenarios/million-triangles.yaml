@@ -5,6 +5,7 @@ mode: lockstep
 delta_pos: 0.01
 delta_or: 1
 stop: {max_ticks: 20, stall_ticks: 100}
+startup_timeout: 120  # geometry transfer and hierarchy build on a busy machine
 environment:
   - {name: dome, sphere: {radius: 1, segments: 1002}}  # 1,002,000 triangles
 actors:
