@@ -2,13 +2,16 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <numbers>
+
+#include "dmu/core/kinematics.hpp"
 
 namespace dmu {
 
 const std::vector<std::string>& agent_kinds() {
-  static const std::vector<std::string> kinds = {"attraction", "constant", "repulsion"};
+  static const std::vector<std::string> kinds = {"attraction", "constant", "head", "repulsion"};
   return kinds;
 }
 
@@ -128,6 +131,52 @@ std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, cons
   return agent;
 }
 
+std::unique_ptr<AgentAlgorithm> make_head(const SessionDescription& d, const AgentSpec& spec) {
+  const YAML::Node params = parse_params(spec);
+  check_keys(spec, params, {"target", "eye", "comfort"});
+  const auto ai = d.model.actor_index(spec.actor);
+  if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
+  const Actor& actor = d.model.actors[*ai];
+  if (!actor.kinematics)
+    throw AgentConfigError("agent '" + spec.id + "' (head): actor '" + actor.name +
+                           "' has no kinematic model (give it a urdf)");
+  HeadParams p;
+  p.actor = *ai;
+  const std::string eye = params["eye"] ? params["eye"].as<std::string>() : "eye";
+  const auto link = actor.kinematics->link_index(eye);
+  if (!link)
+    throw AgentConfigError("agent '" + spec.id + "': actor '" + actor.name + "' has no link '" +
+                           eye + "'");
+  p.eye_link = *link;
+  std::string target_name = params["target"] ? params["target"].as<std::string>()
+                            : d.goal         ? d.goal->target
+                                             : std::string();
+  const auto ti = d.model.target_index(target_name);
+  if (!ti)
+    throw AgentConfigError("agent '" + spec.id + "': no target to look at ('" + target_name + "')");
+  const Target& t = d.model.targets[*ti];
+  p.target = Eigen::Vector3d(t.x, t.y, t.z);
+  const YAML::Node comfort = params["comfort"];
+  for (const auto& name : spec.dofs) {
+    const auto di = actor.dof_index(name);
+    if (!di || *di < actor.root_dof_count())
+      throw AgentConfigError("agent '" + spec.id + "' (head): '" + name + "' is not a joint of '" +
+                             actor.name + "'");
+    p.dofs.push_back(*di);
+    const Dof& dof = actor.dofs[*di];
+    std::pair<double, double> range{dof.lower, dof.upper};
+    if (comfort && comfort[name]) {
+      const YAML::Node r = comfort[name];
+      if (!r.IsSequence() || r.size() != 2)
+        throw AgentConfigError("agent '" + spec.id + "': comfort." + name + " must be [low, high]");
+      range = {param_number(spec, r[0], "comfort") * std::numbers::pi / 180,
+               param_number(spec, r[1], "comfort") * std::numbers::pi / 180};
+    }
+    p.comfort.push_back(range);
+  }
+  return std::make_unique<HeadAgent>(d, std::move(p));
+}
+
 std::unique_ptr<AgentAlgorithm> make_constant(const SessionDescription& d, const AgentSpec& spec) {
   const YAML::Node params = parse_params(spec);
   check_keys(spec, params, {"delta"});
@@ -156,6 +205,7 @@ std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description
   if (spec.kind == "attraction") return make_attraction(description, spec);
   if (spec.kind == "constant") return make_constant(description, spec);
   if (spec.kind == "repulsion") return make_repulsion(description, spec);
+  if (spec.kind == "head") return make_head(description, spec);
   throw AgentConfigError("agent '" + spec.id + "': unknown kind '" + spec.kind + "'");
 }
 
@@ -202,6 +252,72 @@ void RepulsionAgent::compute(const StateData& state, Contribution& out) {
   if (g.length == 0.0) return;
   for (std::size_t k = 0; k < dofs_.size(); ++k)
     if (g.gradient[k] != 0.0) out.deltas.emplace_back(names_[k], -g.gradient[k]);
+}
+
+HeadAgent::HeadAgent(const SessionDescription& d, HeadParams p)
+    : actors_(d.model.actors), p_(std::move(p)) {
+  actor_ = &actors_[p_.actor];
+  for (auto dof : p_.dofs) names_.push_back(actor_->dofs[dof].name);
+}
+
+void HeadAgent::compute(const StateData& state, Contribution& out) {
+  const auto& q = state.q.at(p_.actor);
+  const KinematicModel& kin = *actor_->kinematics;
+  thread_local KinematicData data;
+  thread_local std::vector<double> joints;
+  joints.assign(q.begin() + static_cast<std::ptrdiff_t>(actor_->root_dof_count()), q.end());
+  forward_kinematics(kin, root_pose(*actor_, q), joints, data);
+  const Eigen::Isometry3d& eye = data.link_pose[p_.eye_link];
+  const Eigen::Vector3d ys = eye.linear().col(1);
+  const Eigen::Vector3d u = p_.target - eye.translation();
+  if (u.norm() == 0.0) return;
+  // The rotation that takes y_s onto u, as axis * angle (orthogonal to y_s).
+  const Eigen::Vector3d cross = ys.cross(u.normalized());
+  const double angle = std::atan2(cross.norm(), ys.dot(u.normalized()));
+  out.diagnostics.emplace_back("gaze_error", angle);
+  if (angle < 0.5 * state.delta_or) return;
+  const Eigen::Vector3d axis =
+      cross.norm() > 1e-12 ? Eigen::Vector3d(cross.normalized()) : eye.linear().col(0);  // behind
+  const Eigen::Vector3d error = angle * axis;
+  const auto J6 = point_jacobian(kin, data, p_.eye_link, Eigen::Vector3d::Zero());
+  const std::size_t root = actor_->root_dof_count();
+  // Columns of the driven DOFs, without those blocked by a limit in the direction they would
+  // move (re-solved until none is left blocked).
+  std::vector<bool> free(p_.dofs.size(), true);
+  Eigen::VectorXd dq;
+  for (std::size_t pass = 0; pass <= p_.dofs.size(); ++pass) {
+    Eigen::MatrixXd J(3, static_cast<Eigen::Index>(p_.dofs.size()));
+    for (std::size_t k = 0; k < p_.dofs.size(); ++k)
+      J.col(static_cast<Eigen::Index>(k)) =
+          free[k] ? Eigen::Vector3d(J6.block<3, 1>(3, static_cast<Eigen::Index>(p_.dofs[k] - root)))
+                  : Eigen::Vector3d::Zero();
+    const double damping = 1e-2;
+    const Eigen::Matrix3d JJt = J * J.transpose() + damping * damping * Eigen::Matrix3d::Identity();
+    const Eigen::MatrixXd pinv = J.transpose() * JJt.inverse();
+    dq = pinv * error;
+    // Spare motion toward the middle of the comfort range.
+    Eigen::VectorXd toward(static_cast<Eigen::Index>(p_.dofs.size()));
+    for (std::size_t k = 0; k < p_.dofs.size(); ++k)
+      toward[static_cast<Eigen::Index>(k)] =
+          free[k] ? 0.5 * (p_.comfort[k].first + p_.comfort[k].second) - q[p_.dofs[k]] : 0.0;
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(J.cols(), J.cols());
+    dq += 0.1 * (I - pinv * J) * toward;
+    bool changed = false;
+    for (std::size_t k = 0; k < p_.dofs.size(); ++k) {
+      const Dof& dof = actor_->dofs[p_.dofs[k]];
+      const double v = q[p_.dofs[k]], step = dq[static_cast<Eigen::Index>(k)];
+      if (free[k] && !dof.continuous &&
+          ((step > 0 && v >= dof.upper) || (step < 0 && v <= dof.lower))) {
+        free[k] = false;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  for (std::size_t k = 0; k < p_.dofs.size(); ++k) {
+    const double step = dq[static_cast<Eigen::Index>(k)];
+    if (free[k] && std::abs(step) > 1e-12) out.deltas.emplace_back(names_[k], step);
+  }
 }
 
 void ConstantAgent::compute(const StateData&, Contribution& out) {
