@@ -9,7 +9,8 @@ add_executable(dmu_unit_tests
   unit/test_collision.cpp
   unit/test_repulsion.cpp
   unit/test_kinematics.cpp
-  unit/test_head.cpp)
+  unit/test_head.cpp
+  unit/test_visibility.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
 target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"

@@ -7,11 +7,13 @@
 #include <numbers>
 
 #include "dmu/core/kinematics.hpp"
+#include "dmu/core/visibility.hpp"
 
 namespace dmu {
 
 const std::vector<std::string>& agent_kinds() {
-  static const std::vector<std::string> kinds = {"attraction", "constant", "head", "repulsion"};
+  static const std::vector<std::string> kinds = {"attraction", "constant", "head", "repulsion",
+                                                 "visibility"};
   return kinds;
 }
 
@@ -177,6 +179,56 @@ std::unique_ptr<AgentAlgorithm> make_head(const SessionDescription& d, const Age
   return std::make_unique<HeadAgent>(d, std::move(p));
 }
 
+std::unique_ptr<AgentAlgorithm> make_visibility(const SessionDescription& d,
+                                                const AgentSpec& spec) {
+  const YAML::Node params = parse_params(spec);
+  check_keys(spec, params,
+             {"target", "eye", "cone_min", "cone_max", "step_translation", "step_rotation"});
+  const auto ai = d.model.actor_index(spec.actor);
+  if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
+  const Actor& actor = d.model.actors[*ai];
+  if (!actor.kinematics)
+    throw AgentConfigError("agent '" + spec.id + "' (visibility): actor '" + actor.name +
+                           "' has no kinematic model (give it a urdf)");
+  VisibilityParams p;
+  p.actor = *ai;
+  const std::string eye = params["eye"] ? params["eye"].as<std::string>() : "eye";
+  const auto link = actor.kinematics->link_index(eye);
+  if (!link) throw AgentConfigError("agent '" + spec.id + "': no link '" + eye + "'");
+  p.eye_link = *link;
+  const std::string target_name = params["target"] ? params["target"].as<std::string>()
+                                  : d.goal         ? d.goal->target
+                                                   : std::string();
+  const auto ti = d.model.target_index(target_name);
+  if (!ti)
+    throw AgentConfigError("agent '" + spec.id + "': no target to see ('" + target_name + "')");
+  p.target =
+      Eigen::Vector3d(d.model.targets[*ti].x, d.model.targets[*ti].y, d.model.targets[*ti].z);
+  if (params["cone_min"]) p.cone_min = param_number(spec, params["cone_min"], "cone_min");
+  if (params["cone_max"]) p.cone_max = param_number(spec, params["cone_max"], "cone_max");
+  if (!(p.cone_min > 0 && p.cone_min <= p.cone_max))
+    throw AgentConfigError("agent '" + spec.id + "': need 0 < cone_min <= cone_max");
+  const double step_t = params["step_translation"]
+                            ? param_number(spec, params["step_translation"], "step_translation")
+                            : 1e-3;
+  const double step_r =
+      params["step_rotation"]
+          ? param_number(spec, params["step_rotation"], "step_rotation") * std::numbers::pi / 180
+          : 1e-3;
+  if (!(step_t > 0 && step_r > 0))
+    throw AgentConfigError("agent '" + spec.id + "': steps must be > 0");
+  for (const auto& name : spec.dofs) {
+    const auto di = actor.dof_index(name);
+    if (!di) throw AgentConfigError("agent '" + spec.id + "': unknown DOF '" + name + "'");
+    p.dofs.push_back(*di);
+    p.steps.push_back(actor.dofs[*di].kind == DofKind::Translational ? step_t : step_r);
+  }
+  auto agent = std::make_unique<VisibilityAgent>(d, std::move(p));
+  if (!agent->has_environment())
+    throw AgentConfigError("agent '" + spec.id + "' (visibility): the scene has no static body");
+  return agent;
+}
+
 std::unique_ptr<AgentAlgorithm> make_constant(const SessionDescription& d, const AgentSpec& spec) {
   const YAML::Node params = parse_params(spec);
   check_keys(spec, params, {"delta"});
@@ -206,6 +258,7 @@ std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description
   if (spec.kind == "constant") return make_constant(description, spec);
   if (spec.kind == "repulsion") return make_repulsion(description, spec);
   if (spec.kind == "head") return make_head(description, spec);
+  if (spec.kind == "visibility") return make_visibility(description, spec);
   throw AgentConfigError("agent '" + spec.id + "': unknown kind '" + spec.kind + "'");
 }
 
@@ -317,6 +370,59 @@ void HeadAgent::compute(const StateData& state, Contribution& out) {
   for (std::size_t k = 0; k < p_.dofs.size(); ++k) {
     const double step = dq[static_cast<Eigen::Index>(k)];
     if (free[k] && std::abs(step) > 1e-12) out.deltas.emplace_back(names_[k], step);
+  }
+}
+
+VisibilityAgent::VisibilityAgent(const SessionDescription& d, VisibilityParams p)
+    : actors_(d.model.actors), p_(std::move(p)), radius_(p_.cone_min) {
+  for (auto dof : p_.dofs) names_.push_back(actors_[p_.actor].dofs[dof].name);
+  Mesh statics;
+  for (const auto& body : d.model.bodies)
+    if (body.actor.empty()) append(statics, *body.mesh);
+  if (!statics.triangles.empty()) environment_.emplace(std::move(statics));
+}
+
+Eigen::Isometry3d VisibilityAgent::eye_pose(const std::vector<double>& q) const {
+  thread_local std::vector<Eigen::Isometry3d> frames;
+  frame_poses(actors_[p_.actor], q, frames);
+  return frames[p_.eye_link];
+}
+
+double VisibilityAgent::cone_length(const Eigen::Vector3d& apex) const {
+  const CollisionModel cone(make_view_cone(apex, p_.target, radius_));
+  return collision_length(cone, Eigen::Isometry3d::Identity(), *environment_,
+                          Eigen::Isometry3d::Identity())
+      .length;
+}
+
+void VisibilityAgent::compute(const StateData& state, Contribution& out) {
+  std::vector<double> q = state.q.at(p_.actor);
+  const Eigen::Isometry3d eye = eye_pose(q);
+  if ((p_.target - eye.translation()).norm() == 0.0) return;
+  radius_ = adapt_cone_radius(
+      radius_, axis_inside_cone(eye.linear().col(1), eye.translation(), p_.target, radius_),
+      p_.cone_min, p_.cone_max);
+  const double l0 = cone_length(eye.translation());
+  // The segment ST itself: a needle of a cone.
+  const CollisionModel needle(make_view_cone(eye.translation(), p_.target,
+                                             1e-4 * (p_.target - eye.translation()).norm(), 3));
+  const bool blocked = collision_length(needle, Eigen::Isometry3d::Identity(), *environment_,
+                                        Eigen::Isometry3d::Identity())
+                           .colliding();
+  out.diagnostics.emplace_back("cone_length", l0);
+  out.diagnostics.emplace_back("cone_radius", radius_);
+  out.diagnostics.emplace_back("segment_blocked", blocked ? 1.0 : 0.0);
+  if (l0 == 0.0) return;
+  for (std::size_t k = 0; k < p_.dofs.size(); ++k) {
+    const std::size_t d = p_.dofs[k];
+    const double q0 = q[d];
+    q[d] = q0 + p_.steps[k];
+    const double plus = cone_length(eye_pose(q).translation());
+    q[d] = q0 - p_.steps[k];
+    const double minus = cone_length(eye_pose(q).translation());
+    q[d] = q0;
+    const double g = (plus - minus) / (2.0 * p_.steps[k]);
+    if (g != 0.0) out.deltas.emplace_back(names_[k], -g);
   }
 }
 

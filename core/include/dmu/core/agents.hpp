@@ -99,6 +99,38 @@ class HeadAgent final : public AgentAlgorithm {
   std::vector<std::string> names_;
 };
 
+// Visibility ("Visual", paper §III.B): the cone from the eye to a disc of radius ε_c around
+// the target must not cross the environment (the static bodies). Contribution: -∇l of the
+// cone's collision-line length over the DOFs it may drive (the trunk's root DOFs, and head
+// joints where turning helps), by central differences; nothing when the cone is free. ε_c
+// adapts each time it computes (visibility.hpp) between cone_min and cone_max.
+struct VisibilityParams {
+  std::size_t actor = 0;
+  std::size_t eye_link = 0;
+  std::vector<std::size_t> dofs;
+  std::vector<double> steps;
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  double cone_min = 0.02, cone_max = 0.10;  // metres, radius of the disc at the target
+};
+
+class VisibilityAgent final : public AgentAlgorithm {
+ public:
+  VisibilityAgent(const SessionDescription& d, VisibilityParams p);
+  void compute(const StateData& state, Contribution& out) override;
+  double cone_radius() const { return radius_; }
+  bool has_environment() const { return environment_.has_value(); }
+
+ private:
+  Eigen::Isometry3d eye_pose(const std::vector<double>& q) const;
+  double cone_length(const Eigen::Vector3d& apex) const;
+
+  std::vector<Actor> actors_;
+  VisibilityParams p_;
+  std::vector<std::string> names_;
+  std::optional<CollisionModel> environment_;
+  double radius_;
+};
+
 // A constant push on some DOFs — a disturbance in demonstrations, and the "trivial agent"
 // of the benchmarks.
 class ConstantAgent final : public AgentAlgorithm {

@@ -1,0 +1,105 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dmu/core/agents.hpp"
+#include "dmu/core/collision.hpp"
+#include "dmu/core/scenario.hpp"
+#include "dmu/core/visibility.hpp"
+
+namespace dmu {
+namespace {
+
+using V3 = Eigen::Vector3d;
+
+TEST(ViewCone, IsAClosedConeOfTheRightSize) {
+  const V3 apex(0, 0, 1.6), target(0, 3, 1.0);
+  Mesh cone = make_view_cone(apex, target, 0.1, 16, 0.95);
+  const auto report = validate_mesh(cone, "cone");
+  EXPECT_EQ(report.boundary_edges, 0u);
+  EXPECT_EQ(cone.triangle_count(), 32u);
+  const V3 centre = apex + 0.95 * (target - apex);
+  for (std::size_t i = 2; i < cone.vertices.size(); ++i) {
+    EXPECT_NEAR((cone.vertices[i] - centre).norm(), 0.095, 1e-12);
+    EXPECT_NEAR((cone.vertices[i] - centre).dot(target - apex), 0.0, 1e-12);  // orthogonal to u
+  }
+  EXPECT_THROW(make_view_cone(apex, apex, 0.1), GeometryError);
+}
+
+TEST(ViewCone, AxisInsideAndTheWidthRule) {
+  const V3 apex(0, 0, 0), target(0, 2, 0);
+  EXPECT_TRUE(axis_inside_cone(V3(0, 1, 0), apex, target, 0.1));
+  EXPECT_TRUE(axis_inside_cone(V3(0.04, 1, 0), apex, target, 0.1));  // 1.1° < atan(0.05)
+  EXPECT_FALSE(axis_inside_cone(V3(0.1, 1, 0), apex, target, 0.1));  // 5.7° > 2.9°
+  // Widens while inside, up to the maximum; shrinks while outside, down to the minimum.
+  double r = 0.02;
+  for (int k = 0; k < 100; ++k) r = adapt_cone_radius(r, true, 0.02, 0.1);
+  EXPECT_DOUBLE_EQ(r, 0.1);
+  r = adapt_cone_radius(r, false, 0.02, 0.1);
+  EXPECT_NEAR(r, 0.1 / 1.1, 1e-15);
+  for (int k = 0; k < 100; ++k) r = adapt_cone_radius(r, false, 0.02, 0.1);
+  EXPECT_DOUBLE_EQ(r, 0.02);
+}
+
+const char* kScene = R"(name: see
+delta_pos: 0.01
+delta_or: 1
+environment:
+  - {name: panel, box: {size: [1.0, 0.05, 2.0]}, pose: {xyz: [-0.46, 1.5, 1.0]}}
+actors:
+  - name: manikin
+    urdf: )";
+
+Scenario scene() {
+  return parse_scenario(std::string(kScene) + DMU_MODELS_DIR + R"(/manikin/manikin.urdf
+    dofs:
+      - {name: x, type: translational, lower: -5, upper: 5}
+      - {name: y, type: translational, lower: -5, upper: 5}
+      - {name: theta, type: rotational, continuous: true}
+targets:
+  - {name: thing, position: [0, 3, 1.5]}
+agents:
+  - {id: visual, kind: visibility, actor: manikin, dofs: [x, y, theta],
+     params: {target: thing, cone_min: 0.05, cone_max: 0.2}}
+)",
+                        "see.yaml");
+}
+
+double delta(const Contribution& c, const std::string& dof) {
+  for (const auto& [n, v] : c.deltas)
+    if (n == dof) return v;
+  return 0.0;
+}
+
+double diagnostic(const Contribution& c, const std::string& name) {
+  for (const auto& [n, v] : c.diagnostics)
+    if (n == name) return v;
+  return std::nan("");
+}
+
+// A panel's edge cuts the line of sight: the cone crosses it, and -∇l moves the manikin
+// sideways, away from the panel (+x).
+TEST(VisibilityAgent, PushesTheTrunkOutOfTheOcclusion) {
+  const Scenario s = scene();
+  auto agent = make_agent(describe(s, "s"), 0);
+  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true};
+  Contribution c;
+  agent->compute(st, c);
+  EXPECT_GT(diagnostic(c, "cone_length"), 0.0);
+  EXPECT_GT(delta(c, "x"), 0.0);
+  // Far to the side the view is clear: nothing to do.
+  st.q[0][0] = 1.0;
+  Contribution clear;
+  agent->compute(st, clear);
+  EXPECT_EQ(diagnostic(clear, "cone_length"), 0.0);
+  EXPECT_EQ(diagnostic(clear, "segment_blocked"), 0.0);
+  EXPECT_TRUE(clear.deltas.empty());
+  // Behind the middle of the panel the segment itself is blocked.
+  st.q[0][0] = -0.5;
+  Contribution hidden;
+  agent->compute(st, hidden);
+  EXPECT_EQ(diagnostic(hidden, "segment_blocked"), 1.0);
+}
+
+}  // namespace
+}  // namespace dmu
