@@ -56,7 +56,7 @@ void check_keys(const AgentSpec& spec, const YAML::Node& params,
 std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
                                                 const AgentSpec& spec) {
   const YAML::Node params = parse_params(spec);
-  check_keys(spec, params, {"target", "position_deadband", "heading_deadband"});
+  check_keys(spec, params, {"target", "position_deadband", "heading_deadband", "standoff"});
   AttractionParams p;
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
@@ -94,6 +94,10 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
                            "' needs DOFs x and y");
   if (p.theta && actor.dofs[*p.theta].kind != DofKind::Rotational)
     throw AgentConfigError("agent '" + spec.id + "': its heading DOF must be rotational");
+  if (params["standoff"]) {
+    p.standoff = param_number(spec, params["standoff"], "standoff");
+    if (p.standoff < 0) throw AgentConfigError("agent '" + spec.id + "': standoff must be >= 0");
+  }
   if (params["position_deadband"])
     p.position_deadband = param_number(spec, params["position_deadband"], "position_deadband");
   if (params["heading_deadband"])
@@ -273,10 +277,13 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
   const double distance = std::sqrt(ux * ux + uy * uy + uz * uz);
   const double pos_band = p_.position_deadband.value_or(0.5 * state.delta_pos);
   out.diagnostics.emplace_back("distance", distance);
-  if (distance > pos_band) {
-    if (p_.x) out.deltas.emplace_back("x", ux);
-    if (p_.y) out.deltas.emplace_back("y", uy);
-    if (p_.z) out.deltas.emplace_back("z", uz);
+  // Toward the target until `standoff` from it; back off if closer.
+  const double error = distance - p_.standoff;
+  if (std::abs(error) > pos_band && distance > 0.0) {
+    const double sign = error > 0 ? 1.0 : -1.0;
+    if (p_.x) out.deltas.emplace_back("x", sign * ux);
+    if (p_.y) out.deltas.emplace_back("y", sign * uy);
+    if (p_.z) out.deltas.emplace_back("z", sign * uz);
   }
   if (p_.theta && std::hypot(ux, uy) > pos_band) {
     // Heading that makes y_m = (-sin θ, cos θ) collinear with u.

@@ -69,6 +69,20 @@ TEST_F(AttractionTest, StopsWithinItsDeadBand) {
   EXPECT_NEAR(c.diagnostics[0].second, 0.005, 1e-12);
 }
 
+TEST_F(AttractionTest, StopsAtItsStandOffDistance) {
+  auto with = d;
+  with.agents[index("attraction")].params = "{target: goal, standoff: 1.0}";
+  auto agent = make_agent(with, index("attraction"));
+  Contribution far, near, at;
+  agent->compute(state_at(0, 3, 0), far);     // 4 m from (4, 3): approach
+  agent->compute(state_at(3.5, 3, 0), near);  // 0.5 m: back off
+  agent->compute(state_at(3.0, 3, 0), at);    // 1 m: stay
+  EXPECT_GT(delta_of(far, "x"), 0.0);
+  EXPECT_LT(delta_of(near, "x"), 0.0);
+  EXPECT_EQ(delta_of(at, "x"), 0.0);
+  EXPECT_EQ(delta_of(at, "y"), 0.0);
+}
+
 TEST_F(AttractionTest, ConstantAgentPushesItsDelta) {
   auto agent = make_agent(d, index("drift"));
   Contribution c;

@@ -44,6 +44,7 @@ struct AttractionParams {
   std::string heading = "theta";              // the heading DOF's name: theta or yaw
   double target_x = 0.0, target_y = 0.0, target_z = 0.0;
   std::optional<double> position_deadband;  // metres; default Δpos / 2
+  double standoff = 0.0;                     // metres: stop this far from the target
   std::optional<double> heading_deadband;   // radians; default Δor / 2
 };
 
