@@ -117,6 +117,8 @@ struct Session::Impl {
   std::array<std::uint64_t, kRefusalCount> logged_refusals{};
   std::ofstream trajectory;
   std::string row;
+  std::vector<std::size_t> row_contributors;  // of the last step, row not written yet
+  bool row_pending = false;
   std::ofstream events;
   Clock::time_point last_flush = Clock::now();
   bool stop_now = false;
@@ -444,6 +446,10 @@ struct Session::Impl {
       const StateData& st = state(true);
       state_published = Clock::now();
       s.bus_.publish_state(st);
+      if (row_pending) {
+        write_row(st.tick, row_contributors);
+        row_pending = false;
+      }
       if (sc.mode == Mode::Lockstep) {
         const auto deadline = Clock::now() + to_duration(sc.timing.agent_timeout);
         auto all_answered = [&] {
@@ -471,9 +477,10 @@ struct Session::Impl {
       if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
 
       const StepReport report = bb.step();
-      std::vector<std::size_t> moved;
-      for (auto i : report.contributors) moved.push_back(i);
-      write_row(bb.tick(), moved);
+      // Its row is written once the next state is out, while the agents compute: the file
+      // stays off the lockstep critical path.
+      row_contributors = report.contributors;
+      row_pending = true;
       result.ticks = bb.tick();
 
       const auto dist = distance();
@@ -502,6 +509,10 @@ struct Session::Impl {
   }
 
   SessionResult finish(StopReason reason, Clock::time_point started) {
+    if (row_pending) {
+      write_row(bb.tick(), row_contributors);
+      row_pending = false;
+    }
     result.reason = reason;
     result.ticks = bb.tick();
     if (s.scenario_.goal)
