@@ -1,7 +1,5 @@
 #include "dmu/core/collision.hpp"
 
-#include <fcl/math/bv/OBB.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -112,9 +110,34 @@ CollisionModel::CollisionModel(Mesh mesh) : mesh_(std::move(mesh)), bvh_(std::ma
   radius_ = mesh_.radius();
 }
 
-void find_candidate_pairs(const CollisionModel& a, const Eigen::Isometry3d& pose_a,
-                          const CollisionModel& b, const Eigen::Isometry3d& pose_b, double margin,
-                          std::vector<TrianglePair>& out) {
+namespace {
+
+// The separating-axis test of two boxes, B and T giving b's box in a's box frame, a and b the
+// half extents: FCL's obbDisjoint (same 15 axes, same 1e-6 slack; BSD licence), inlined here
+// because libfcl instantiates its own copy out of line and the traversal calls it per node.
+inline bool boxes_disjoint(const Eigen::Matrix3d& B, const V3& T, const V3& a, const V3& b) {
+  Eigen::Matrix3d Bf = B.cwiseAbs();
+  Bf.array() += 1e-6;
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(T[i]) > a[i] + Bf.row(i).dot(b)) return true;
+  for (int j = 0; j < 3; ++j)
+    if (std::abs(B.col(j).dot(T)) > b[j] + Bf.col(j).dot(a)) return true;
+  for (int i = 0; i < 3; ++i) {
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int j = 0; j < 3; ++j) {
+      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double s = T[i2] * B(i1, j) - T[i1] * B(i2, j);
+      if (std::abs(s) >
+          a[i1] * Bf(i2, j) + a[i2] * Bf(i1, j) + b[j1] * Bf(i, j2) + b[j2] * Bf(i, j1))
+        return true;
+    }
+  }
+  return false;
+}
+
+template <class Grow>
+void traverse(const CollisionModel& a, const Eigen::Isometry3d& pose_a, const CollisionModel& b,
+              const Eigen::Isometry3d& pose_b, const Grow& grow, std::vector<TrianglePair>& out) {
   out.clear();
   const Bvh& ta = *a.bvh();
   const Bvh& tb = *b.bvh();
@@ -122,33 +145,79 @@ void find_candidate_pairs(const CollisionModel& a, const Eigen::Isometry3d& pose
   const Eigen::Isometry3d ab = pose_a.inverse() * pose_b;
   const Eigen::Matrix3d R0 = ab.linear();
   const V3 T0 = ab.translation();
-  const V3 inflate = V3::Constant(margin);
-  std::vector<std::pair<int, int>> stack;
-  stack.reserve(256);
+  thread_local std::vector<std::pair<int, int>> stack;
+  // Per node of a, computed on its first test of this traversal: b's frame seen from the box
+  // (M = axisᵀ R0, c = axisᵀ (T0 - To), so a test costs one 3 x 3 product) and the grown extent.
+  struct NodeFrame {
+    Eigen::Matrix3d M;
+    V3 c, extent;
+    std::uint64_t stamp = 0;
+  };
+  thread_local std::vector<NodeFrame> frames;
+  thread_local std::uint64_t generation = 0;
+  ++generation;
+  if (frames.size() < static_cast<std::size_t>(ta.getNumBVs())) frames.resize(ta.getNumBVs());
+  stack.clear();
   stack.emplace_back(0, 0);
   while (!stack.empty()) {
     const auto [i, j] = stack.back();
     stack.pop_back();
     const auto& na = ta.getBV(i);
     const auto& nb = tb.getBV(j);
-    // fcl::overlap for OBBs, with a's box grown by the margin on every side.
     const fcl::OBBd& oa = na.bv.obb;
     const fcl::OBBd& ob = nb.bv.obb;
-    const Eigen::Matrix3d R = oa.axis.transpose() * (R0 * ob.axis);
-    const V3 T = oa.axis.transpose() * (R0 * ob.To + T0 - oa.To);
-    if (fcl::obbDisjoint(R, T, V3(oa.extent + inflate), ob.extent)) continue;
-    const bool leaf_a = na.isLeaf(), leaf_b = nb.isLeaf();
+    NodeFrame& f = frames[static_cast<std::size_t>(i)];
+    if (f.stamp != generation) {
+      f.M = oa.axis.transpose() * R0;
+      f.c = oa.axis.transpose() * (T0 - oa.To);
+      f.extent = grow(oa);
+      f.stamp = generation;
+    }
+    const Eigen::Matrix3d R = f.M * ob.axis;
+    const V3 T = f.M * ob.To + f.c;
+    if (boxes_disjoint(R, T, f.extent, ob.extent)) continue;
+    // A leaf holds one triangle: first_child = -(triangle + 1).
+    const bool leaf_a = na.first_child < 0, leaf_b = nb.first_child < 0;
     if (leaf_a && leaf_b) {
       out.emplace_back(static_cast<std::uint32_t>(-(na.first_child + 1)),
                        static_cast<std::uint32_t>(-(nb.first_child + 1)));
-    } else if (leaf_b || (!leaf_a && na.bv.size() > nb.bv.size())) {
-      stack.emplace_back(na.leftChild(), j);
-      stack.emplace_back(na.rightChild(), j);
+    } else if (leaf_b || (!leaf_a && oa.extent.squaredNorm() > ob.extent.squaredNorm())) {
+      stack.emplace_back(na.first_child, j);
+      stack.emplace_back(na.first_child + 1, j);
     } else {
-      stack.emplace_back(i, nb.leftChild());
-      stack.emplace_back(i, nb.rightChild());
+      stack.emplace_back(i, nb.first_child);
+      stack.emplace_back(i, nb.first_child + 1);
     }
   }
+}
+
+}  // namespace
+
+void find_candidate_pairs(const CollisionModel& a, const Eigen::Isometry3d& pose_a,
+                          const CollisionModel& b, const Eigen::Isometry3d& pose_b, double margin,
+                          std::vector<TrianglePair>& out) {
+  const V3 inflate = V3::Constant(margin);
+  traverse(
+      a, pose_a, b, pose_b, [&](const fcl::OBBd& o) { return V3(o.extent + inflate); }, out);
+}
+
+void find_candidate_pairs(const CollisionModel& a, const Eigen::Isometry3d& pose_a,
+                          const CollisionModel& b, const Eigen::Isometry3d& pose_b,
+                          const MotionBound& bound, std::vector<TrianglePair>& out) {
+  traverse(
+      a, pose_a, b, pose_b,
+      [&](const fcl::OBBd& o) {
+        V3 e = o.extent.array() + bound.margin;
+        for (int k = 0; k < 3; ++k) {
+          const V3 u = o.axis.col(k);
+          double most = 0.0;
+          for (const auto& m : bound.motions)
+            most = std::max(most, std::abs(u.dot(m.dt)) + m.reach * u.cross(m.axis).norm());
+          e[k] += most;
+        }
+        return e;
+      },
+      out);
 }
 
 CollisionResult evaluate_pairs(const CollisionModel& a, const Eigen::Isometry3d& pose_a,

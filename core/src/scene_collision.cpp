@@ -106,16 +106,30 @@ CollisionGradient ActorCollision::gradient(const Configuration& q,
   const Actor& actor = actors_[actor_];
   std::vector<Eigen::Isometry3d> frames;
   frame_poses(actor, q[actor_], frames);
-  // The largest displacement of any point of the actor over the perturbations: a root
-  // rotation turns points at most `reach` from its axis, a joint at most twice that.
-  const double r = reach(frames);
-  double margin = 0.0;
-  for (std::size_t k = 0; k < dofs.size(); ++k) {
-    const bool translational = actor.dofs[dofs[k]].kind == DofKind::Translational;
-    const bool root = dofs[k] < actor.root_dof_count();
-    margin = std::max(margin, translational ? steps[k] : steps[k] * (root ? r : 2.0 * r));
+  // How each part moves, in its own frame, under each perturbation: the bound that lets one
+  // traversal serve every perturbed pose (exact for any rigid or articulated motion).
+  std::vector<std::vector<Eigen::Isometry3d>> perturbed(2 * dofs.size());
+  ws.q = q[actor_];
+  for (std::size_t k = 0; k < dofs.size(); ++k)
+    for (int sign : {1, -1}) {
+      const double q0 = ws.q[dofs[k]];
+      ws.q[dofs[k]] = q0 + sign * steps[k];
+      frame_poses(actor, ws.q, perturbed[2 * k + (sign < 0)]);
+      ws.q[dofs[k]] = q0;
+    }
+  std::vector<MotionBound> bounds(parts_.size());
+  for (std::size_t p = 0; p < parts_.size(); ++p) {
+    double largest = 0.0;
+    for (const auto& f : perturbed) {
+      const Eigen::Isometry3d m = frames[parts_[p].frame].inverse() * f[parts_[p].frame];
+      const Eigen::AngleAxisd turn(m.linear());
+      MotionBound::Motion motion{m.translation(), std::abs(turn.angle()) * parts_[p].model.radius(),
+                                 turn.axis()};
+      largest = std::max(largest, motion.dt.norm() + motion.reach);
+      bounds[p].motions.push_back(motion);
+    }
+    bounds[p].margin = 1e-9 * largest + 1e-12;  // rounding
   }
-  margin *= 1.0 + 1e-9;
   const std::size_t n = parts_.size() * obstacles_.size();
   ws.pairs.resize(n);
   std::vector<Eigen::Isometry3d> opose(obstacles_.size());
@@ -124,7 +138,7 @@ CollisionGradient ActorCollision::gradient(const Configuration& q,
     for (std::size_t p = 0; p < parts_.size(); ++p) {
       auto& pairs = ws.pairs[i * parts_.size() + p];
       find_candidate_pairs(parts_[p].model, frames[parts_[p].frame], obstacles_[i].model, opose[i],
-                           margin, pairs);
+                           bounds[p], pairs);
       g.candidate_pairs += pairs.size();
     }
   auto length_at = [&](const std::vector<Eigen::Isometry3d>& f, std::size_t* crossing) {
@@ -143,18 +157,9 @@ CollisionGradient ActorCollision::gradient(const Configuration& q,
   };
   g.length = length_at(frames, &g.crossing_pairs);
   if (g.length == 0.0) return g;
-  ws.q = q[actor_];
-  std::vector<Eigen::Isometry3d> moved;
   for (std::size_t k = 0; k < dofs.size(); ++k) {
-    const std::size_t d = dofs[k];
-    const double q0 = ws.q[d];
-    ws.q[d] = q0 + steps[k];
-    frame_poses(actor, ws.q, moved);
-    const double plus = length_at(moved, nullptr);
-    ws.q[d] = q0 - steps[k];
-    frame_poses(actor, ws.q, moved);
-    const double minus = length_at(moved, nullptr);
-    ws.q[d] = q0;
+    const double plus = length_at(perturbed[2 * k], nullptr);
+    const double minus = length_at(perturbed[2 * k + 1], nullptr);
     g.gradient[k] = (plus - minus) / (2.0 * steps[k]);
   }
   return g;

@@ -58,12 +58,32 @@ struct CollisionResult {
   bool colliding() const { return crossing_pairs > 0; }
 };
 
+// How far the points of `a` may move, in a's own frame, for the candidates to stay a
+// superset: a uniform margin, plus rigid motions (translation dt; rotation by an angle θ about a
+// unit axis w, with reach = θ times the largest distance of a's points from its origin). A box
+// axis u of `a` grows by margin + max over the motions of |u·dt| + reach·|u × w| — the most a
+// point can move along u — so motions that are, say, horizontal grow nothing vertically.
+struct MotionBound {
+  double margin = 0.0;
+  struct Motion {
+    Eigen::Vector3d dt = Eigen::Vector3d::Zero();
+    double reach = 0.0;
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  };
+  std::vector<Motion> motions;
+};
+
 // Candidate pairs of triangles of `a` (at pose_a) and `b` (at pose_b) whose bounding volumes
 // come within `margin` of each other. With margin = 0, a superset of the intersecting pairs;
 // with margin δ, a superset of the pairs that can intersect after `a` moves by up to δ.
 void find_candidate_pairs(const CollisionModel& a, const Eigen::Isometry3d& pose_a,
                           const CollisionModel& b, const Eigen::Isometry3d& pose_b, double margin,
                           std::vector<TrianglePair>& out);
+// The same with a bound per box axis: a superset of the pairs that can intersect after any
+// of the motions.
+void find_candidate_pairs(const CollisionModel& a, const Eigen::Isometry3d& pose_a,
+                          const CollisionModel& b, const Eigen::Isometry3d& pose_b,
+                          const MotionBound& bound, std::vector<TrianglePair>& out);
 
 // l over the given candidate pairs only.
 CollisionResult evaluate_pairs(const CollisionModel& a, const Eigen::Isometry3d& pose_a,
