@@ -21,7 +21,8 @@ class Processes : public ::testing::Test {
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     name_ = std::string(info->test_suite_name()) + "." + info->name();
-    domain_ = unique_domain(name_);
+    lease_ = std::make_unique<DomainLease>(name_);
+    domain_ = lease_->domain();
     dir_ = fs::temp_directory_path() /
            ("dmu-test-" + std::string(info->name()) + "-" + std::to_string(getpid()));
     fs::remove_all(dir_);
@@ -54,6 +55,7 @@ class Processes : public ::testing::Test {
   }
 
   std::string name_;
+  std::unique_ptr<DomainLease> lease_;
   int domain_ = 0;
   fs::path dir_;
   int agent_runs_ = 0;

@@ -2,11 +2,13 @@
 // Starting real processes in integration tests: fork/exec with output to a file, signals,
 // bounded waits. Every wait has a deadline so that a broken build fails, never hangs.
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -111,10 +113,49 @@ inline std::string read_file(const std::filesystem::path& p) {
   return os.str();
 }
 
-// A DDS domain of its own for each test, so that tests running in parallel never meet.
-inline int unique_domain(const std::string& test_name) {
-  const std::size_t h = std::hash<std::string>{}(test_name + std::to_string(getpid()));
-  return 20 + static_cast<int>(h % 200);
-}
+// A DDS domain of its own for a test, held by a lock file in /tmp while the lease lives, so
+// that tests running in parallel never meet. Domains 20-99 and 200-232: bench/run uses
+// 100-199. A lock whose owner process is gone is taken over.
+class DomainLease {
+ public:
+  explicit DomainLease(const std::string& test_name) {
+    std::vector<int> domains;
+    for (int d = 20; d < 100; ++d) domains.push_back(d);
+    for (int d = 200; d <= 232; ++d) domains.push_back(d);
+    const std::size_t start = std::hash<std::string>{}(test_name) % domains.size();
+    for (std::size_t k = 0; k < domains.size(); ++k) {
+      const int d = domains[(start + k) % domains.size()];
+      const std::string path = "/tmp/dmu-test-domain-" + std::to_string(d) + ".lock";
+      for (int attempt = 0; attempt < 2; ++attempt) {
+        const int fd = ::open(path.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
+        if (fd >= 0) {
+          const std::string pid = std::to_string(getpid());
+          [[maybe_unused]] auto n = ::write(fd, pid.data(), pid.size());
+          ::close(fd);
+          domain_ = d;
+          path_ = path;
+          return;
+        }
+        std::ifstream in(path);
+        pid_t owner = 0;
+        if (!(in >> owner) || (::kill(owner, 0) != 0 && errno == ESRCH))
+          std::filesystem::remove(path);  // stale: its test died
+        else
+          break;
+      }
+    }
+    throw std::runtime_error("no free DDS domain for the test");
+  }
+  ~DomainLease() {
+    if (!path_.empty()) std::filesystem::remove(path_);
+  }
+  DomainLease(const DomainLease&) = delete;
+  DomainLease& operator=(const DomainLease&) = delete;
+  int domain() const { return domain_; }
+
+ private:
+  int domain_ = -1;
+  std::string path_;
+};
 
 }  // namespace dmu::test
