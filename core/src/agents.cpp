@@ -137,31 +137,43 @@ std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, cons
   return agent;
 }
 
-std::unique_ptr<AgentAlgorithm> make_head(const SessionDescription& d, const AgentSpec& spec) {
-  const YAML::Node params = parse_params(spec);
-  check_keys(spec, params, {"target", "eye", "comfort"});
+// What the head and visibility agents share: an articulated actor, its eye link and a target.
+struct Viewer {
+  std::size_t actor;
+  std::size_t eye_link;
+  Eigen::Vector3d target;
+};
+
+Viewer find_viewer(const SessionDescription& d, const AgentSpec& spec, const YAML::Node& params) {
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
   const Actor& actor = d.model.actors[*ai];
   if (!actor.kinematics)
-    throw AgentConfigError("agent '" + spec.id + "' (head): actor '" + actor.name +
+    throw AgentConfigError("agent '" + spec.id + "' (" + spec.kind + "): actor '" + actor.name +
                            "' has no kinematic model (give it a urdf)");
-  HeadParams p;
-  p.actor = *ai;
   const std::string eye = params["eye"] ? params["eye"].as<std::string>() : "eye";
   const auto link = actor.kinematics->link_index(eye);
   if (!link)
     throw AgentConfigError("agent '" + spec.id + "': actor '" + actor.name + "' has no link '" +
                            eye + "'");
-  p.eye_link = *link;
-  std::string target_name = params["target"] ? params["target"].as<std::string>()
-                            : d.goal         ? d.goal->target
-                                             : std::string();
+  const std::string target_name = params["target"] ? params["target"].as<std::string>()
+                                  : d.goal         ? d.goal->target
+                                                   : std::string();
   const auto ti = d.model.target_index(target_name);
-  if (!ti)
-    throw AgentConfigError("agent '" + spec.id + "': no target to look at ('" + target_name + "')");
+  if (!ti) throw AgentConfigError("agent '" + spec.id + "': no target ('" + target_name + "')");
   const Target& t = d.model.targets[*ti];
-  p.target = Eigen::Vector3d(t.x, t.y, t.z);
+  return Viewer{*ai, *link, Eigen::Vector3d(t.x, t.y, t.z)};
+}
+
+std::unique_ptr<AgentAlgorithm> make_head(const SessionDescription& d, const AgentSpec& spec) {
+  const YAML::Node params = parse_params(spec);
+  check_keys(spec, params, {"target", "eye", "comfort"});
+  const Viewer v = find_viewer(d, spec, params);
+  const Actor& actor = d.model.actors[v.actor];
+  HeadParams p;
+  p.actor = v.actor;
+  p.eye_link = v.eye_link;
+  p.target = v.target;
   const YAML::Node comfort = params["comfort"];
   for (const auto& name : spec.dofs) {
     const auto di = actor.dof_index(name);
@@ -188,26 +200,12 @@ std::unique_ptr<AgentAlgorithm> make_visibility(const SessionDescription& d,
   const YAML::Node params = parse_params(spec);
   check_keys(spec, params,
              {"target", "eye", "cone_min", "cone_max", "step_translation", "step_rotation"});
-  const auto ai = d.model.actor_index(spec.actor);
-  if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
-  const Actor& actor = d.model.actors[*ai];
-  if (!actor.kinematics)
-    throw AgentConfigError("agent '" + spec.id + "' (visibility): actor '" + actor.name +
-                           "' has no kinematic model (give it a urdf)");
+  const Viewer v = find_viewer(d, spec, params);
+  const Actor& actor = d.model.actors[v.actor];
   VisibilityParams p;
-  p.actor = *ai;
-  const std::string eye = params["eye"] ? params["eye"].as<std::string>() : "eye";
-  const auto link = actor.kinematics->link_index(eye);
-  if (!link) throw AgentConfigError("agent '" + spec.id + "': no link '" + eye + "'");
-  p.eye_link = *link;
-  const std::string target_name = params["target"] ? params["target"].as<std::string>()
-                                  : d.goal         ? d.goal->target
-                                                   : std::string();
-  const auto ti = d.model.target_index(target_name);
-  if (!ti)
-    throw AgentConfigError("agent '" + spec.id + "': no target to see ('" + target_name + "')");
-  p.target =
-      Eigen::Vector3d(d.model.targets[*ti].x, d.model.targets[*ti].y, d.model.targets[*ti].z);
+  p.actor = v.actor;
+  p.eye_link = v.eye_link;
+  p.target = v.target;
   if (params["cone_min"]) p.cone_min = param_number(spec, params["cone_min"], "cone_min");
   if (params["cone_max"]) p.cone_max = param_number(spec, params["cone_max"], "cone_max");
   if (!(p.cone_min > 0 && p.cone_min <= p.cone_max))

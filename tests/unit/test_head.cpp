@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "contributions.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/blackboard.hpp"
 #include "dmu/core/kinematics.hpp"
@@ -13,6 +14,9 @@
 
 namespace dmu {
 namespace {
+
+using test::delta;
+using test::diagnostic;
 
 constexpr double kDeg = std::numbers::pi / 180;
 
@@ -37,18 +41,6 @@ agents:
      params: {target: thing, comfort: {head_flexion: [0, 25], head_rotation: [-45, 45]}}}
 )",
                         "head.yaml");
-}
-
-double delta(const Contribution& c, const std::string& dof) {
-  for (const auto& [n, v] : c.deltas)
-    if (n == dof) return v;
-  return 0.0;
-}
-
-double diagnostic(const Contribution& c, const std::string& name) {
-  for (const auto& [n, v] : c.diagnostics)
-    if (n == name) return v;
-  return std::nan("");
 }
 
 // Runs the head agent through the blackboard for `ticks` ticks; returns the last contribution.

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "contributions.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/collision.hpp"
 #include "dmu/core/scenario.hpp"
@@ -9,6 +10,9 @@
 
 namespace dmu {
 namespace {
+
+using test::delta;
+using test::diagnostic;
 
 using V3 = Eigen::Vector3d;
 
@@ -63,18 +67,6 @@ agents:
      params: {target: thing, cone_min: 0.05, cone_max: 0.2}}
 )",
                         "see.yaml");
-}
-
-double delta(const Contribution& c, const std::string& dof) {
-  for (const auto& [n, v] : c.deltas)
-    if (n == dof) return v;
-  return 0.0;
-}
-
-double diagnostic(const Contribution& c, const std::string& name) {
-  for (const auto& [n, v] : c.diagnostics)
-    if (n == name) return v;
-  return std::nan("");
 }
 
 // A panel's edge cuts the line of sight: the cone crosses it, and -∇l moves the manikin
