@@ -33,6 +33,10 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
   std::optional<StateData> last;
   AgentRunStats local;
   auto waiting_since = Clock::now();
+  auto bound_seen = Clock::now();  // the last state of the session the agent is bound to
+  // After this long without a state of its running session, the agent follows a new one (a
+  // restarted blackboard); before, a foreign session is ignored.
+  constexpr auto kSessionSilence = std::chrono::seconds(10);
   bool said_waiting = false;
 
   // Binds to a (new) session description; returns an exit code on a configuration error.
@@ -94,6 +98,12 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
     auto s = bus.next_state(last, Clock::now() + 100ms);
     if (!s) continue;
     if (s->session_id != bound->description.session_id) {
+      // Another session. While ours still runs and its states still come, that is another
+      // blackboard on the domain (which stops itself): not ours to follow.
+      if (last && last->running && Clock::now() - bound_seen < kSessionSilence) {
+        std::this_thread::sleep_for(2ms);
+        continue;
+      }
       // A new session (or a restarted blackboard): take its description when it is here.
       auto d = bus.description(Clock::now() + 100ms);
       if (!d || d->session_id != s->session_id) {
@@ -108,6 +118,7 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
       }
     }
     last.emplace(std::move(*s));
+    bound_seen = Clock::now();
     const StateData& st = *last;
     if (!st.running) {
       if (options.exit_when_session_stops) {

@@ -235,6 +235,23 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
   fdds::DataReader* contribution_reader = nullptr;
   fdds::DataReader* status_reader = nullptr;
   fdds::DataReader* control_reader = nullptr;
+  fdds::DataReader* description_reader = nullptr;
+  std::string own_session;                   // set when our description goes out
+  eprosima::fastrtps::Time_t own_published;  // its source timestamp
+  bool foreign_reported = false;
+  std::string first_foreign;  // a foreign description seen before ours went out
+  int domain = 0;
+
+  // With the mutex held.
+  void stop_for(const std::string& who) {
+    std::cerr << "dmu-blackboard: " << who
+              << " was there first; stopping. Give each session its own --domain.\n";
+    ControlData stop;
+    stop.issuer = who;
+    stop.command = ControlCommand::Stop;
+    inbox.push_back(stop);
+    cv.notify_one();
+  }
 
   std::mutex mutex;
   std::condition_variable cv;
@@ -269,6 +286,11 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
                                 reader_qos(Durability::TransientLocal, 4, true), this);
     control_reader = node.reader(node.topic<msg::ControlPubSubType>(kControlTopic),
                                  reader_qos(Durability::Volatile, 64), this);
+    // Another blackboard's description on this domain means two sessions would share every
+    // topic; the newer of the two stops (see on_data_available).
+    description_reader = node.reader(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
+                                     reader_qos(Durability::TransientLocal, 1), this);
+    domain = o.domain;
   }
 
   void push(ServerInput in) {
@@ -303,6 +325,25 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
     } else if (reader == control_reader) {
       take_all<msg::Control>(
           reader, [&](const msg::Control& m, const fdds::SampleInfo&) { push(from_msg(m)); });
+    } else if (reader == description_reader) {
+      take_all<msg::SceneDescription>(reader, [&](const msg::SceneDescription& m,
+                                                  const fdds::SampleInfo& info) {
+        std::lock_guard lock(mutex);
+        if (m.session_id() == own_session || foreign_reported) return;
+        const std::string who = "another blackboard (session " + m.session_id() + ", scenario '" +
+                                m.scenario() + "') on DDS domain " + std::to_string(domain);
+        if (own_session.empty()) {
+          first_foreign = who;  // there before we published: we are the newer one
+          return;
+        }
+        foreign_reported = true;
+        if (info.source_timestamp < own_published) {
+          stop_for(who);
+        } else {
+          std::cerr << "dmu-blackboard: warning: " << who
+                    << " started after this one; it will stop.\n";
+        }
+      });
     }
   }
 
@@ -344,6 +385,15 @@ void DdsServerBus::publish_description(const SessionDescription& d) {
     if (!impl_->geometry_writer->write(&chunk))
       throw std::runtime_error("cannot publish the scene geometry");
   auto m = to_msg(d);
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->own_session = d.session_id;
+    eprosima::fastrtps::Time_t::now(impl_->own_published);
+    if (!impl_->first_foreign.empty() && !impl_->foreign_reported) {
+      impl_->foreign_reported = true;
+      impl_->stop_for(impl_->first_foreign);
+    }
+  }
   impl_->description_writer->write(&m);
 }
 

@@ -253,6 +253,25 @@ TEST_F(Processes, RepulsionOnJointsFreesTheManikinsArm) {
   EXPECT_NE(r->output().find("(16 bodies, 1380 triangles)"), std::string::npos) << r->output();
 }
 
+// Two blackboards on one DDS domain would share every topic: the second one stops at once,
+// saying why, and the first one's session goes on to its end.
+TEST_F(Processes, ASecondBlackboardOnTheDomainStops) {
+  const std::string scenario = std::string(DMU_TEST_SCENARIOS) + "/long-walk.yaml";
+  auto a = agent("attraction", "pull-a");
+  auto b = agent("attraction", "pull-b");
+  auto first = blackboard("first", {scenario});
+  ASSERT_TRUE(first->wait_output("session started", 30s)) << first->output();
+  auto second = blackboard("second", {"--session-id", "intruder"});
+  const auto code = second->wait_exit(30s);
+  ASSERT_TRUE(code) << second->output();
+  EXPECT_EQ(*code, 5) << second->output();
+  EXPECT_NE(second->output().find("was there first"), std::string::npos) << second->output();
+  EXPECT_EQ(first->wait_exit(120s), 0) << first->output();
+  // The agents stayed with the first session: none was lost to the intruder.
+  const std::string summary = read_file(dir_ / "first" / "summary.yaml");
+  EXPECT_EQ(Process::occurrences(summary, "losses: 0"), 2) << summary;
+}
+
 TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {
   std::ofstream(dir_ / "bad.yaml") << "name: x\ndelta_pos: -1\n";
   Process bad({DMU_BLACKBOARD_EXE, (dir_ / "bad.yaml").string()}, dir_ / "bad.out");
