@@ -93,5 +93,15 @@ TEST(VisibilityAgent, PushesTheTrunkOutOfTheOcclusion) {
   EXPECT_EQ(diagnostic(hidden, "segment_blocked"), 1.0);
 }
 
+// The generated trap scene loads: the floor around the opening, the manikin and its agents.
+TEST(TrapScenario, Loads) {
+  const Scenario s = load_scenario(DMU_MODELS_DIR "/../scenarios/trap-visibility.yaml");
+  EXPECT_EQ(s.agents.size(), 4u);
+  EXPECT_TRUE(s.model.actors[0].kinematics);
+  int floor = 0;
+  for (const auto& b : s.model.bodies) floor += b.name.rfind("floor-", 0) == 0;
+  EXPECT_EQ(floor, 4);
+}
+
 }  // namespace
 }  // namespace dmu
