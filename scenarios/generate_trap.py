@@ -17,6 +17,7 @@ p.add_argument("--trap-y", type=float, default=0.80, help="centre of the opening
 p.add_argument("--target", type=float, nargs=3, default=[0.45, 0.95, -0.45],
                help="the element to inspect, under the floor (m)")
 p.add_argument("--clutter", type=int, default=3, help="boxes of equipment under the floor")
+p.add_argument("--start", type=float, nargs=2, default=[1.2, -0.8], help="the manikin's start x y (m)")
 p.add_argument("--seed", type=int, default=7, help="seed of the clutter's placement")
 p.add_argument("--out", default=__file__.replace("generate_trap.py", "trap-visibility.yaml"))
 a = p.parse_args()
@@ -77,9 +78,10 @@ actors:
       - {name: x, type: translational, lower: -1.5, upper: 1.5}
       - {name: y, type: translational, lower: -1.2, upper: 2.2}
       - {name: theta, type: rotational, continuous: true}
-    start: {x: -1.0, y: -0.8, theta: 0}
+    start: {x: %.2f, y: %.2f, theta: 0}
 targets:
   - {name: element, position: [%.4f, %.4f, %.4f]}
+task: {kind: visibility, actor: manikin, target: element, cone_min: 0.02}
 agents:
   - {id: attraction, kind: attraction, actor: manikin, dofs: [x, y, theta], rate: 2,
      params: {target: element, standoff: 0.55}}
@@ -88,6 +90,7 @@ agents:
      params: {target: element, comfort: {head_flexion: [0, 25], head_rotation: [-45, 45]}}}
   - {id: visual, kind: visibility, actor: manikin, dofs: [x, y, theta],
      params: {target: element, cone_min: 0.02, cone_max: 0.08}}
-""" % (a.trap_width, a.trap_length, a.trap_x, a.trap_y, tx, ty, tz, a.clutter, "\n".join(bodies), tx, ty, tz)
+""" % (a.trap_width, a.trap_length, a.trap_x, a.trap_y, tx, ty, tz, a.clutter, "\n".join(bodies),
+       a.start[0], a.start[1], tx, ty, tz)
 open(a.out, "w").write(text)
 print("wrote", a.out)

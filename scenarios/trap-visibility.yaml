@@ -27,9 +27,10 @@ actors:
       - {name: x, type: translational, lower: -1.5, upper: 1.5}
       - {name: y, type: translational, lower: -1.2, upper: 2.2}
       - {name: theta, type: rotational, continuous: true}
-    start: {x: -1.0, y: -0.8, theta: 0}
+    start: {x: 1.20, y: -0.80, theta: 0}
 targets:
   - {name: element, position: [0.4500, 0.9500, -0.4500]}
+task: {kind: visibility, actor: manikin, target: element, cone_min: 0.02}
 agents:
   - {id: attraction, kind: attraction, actor: manikin, dofs: [x, y, theta], rate: 2,
      params: {target: element, standoff: 0.55}}

@@ -116,7 +116,7 @@ class Parser {
     only_keys(
         root,
         {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period", "agent_timeout",
-         "startup_timeout", "stop", "actors", "targets", "goal", "agents", "environment"},
+         "startup_timeout", "stop", "actors", "targets", "goal", "agents", "environment", "task"},
         "the scenario");
     Scenario s;
     s.source = source_;
@@ -180,6 +180,27 @@ class Parser {
         if (p.size() == 3) target.z = number(p[2], "target z");
         s.model.targets.push_back(target);
       }
+    }
+
+    if (const auto t = root["task"]) {
+      only_keys(t, {"kind", "actor", "target", "eye", "cone_min"}, "task");
+      const auto kind = text(require(t, "kind", "task"), "task kind");
+      if (kind != "visibility")
+        fail(t["kind"], "task kind must be 'visibility', not '" + kind + "'");
+      VisibilityTask v;
+      v.actor = text(require(t, "actor", "task"), "task actor");
+      v.target = text(require(t, "target", "task"), "task target");
+      if (t["eye"]) v.eye = text(t["eye"], "task eye");
+      if (t["cone_min"]) v.cone_min = positive(t["cone_min"], "task cone_min");
+      const auto ai = s.model.actor_index(v.actor);
+      if (!ai) fail(t, "task names unknown actor '" + v.actor + "'");
+      if (!s.model.target_index(v.target)) fail(t, "task names unknown target '" + v.target + "'");
+      const Actor& actor = s.model.actors[*ai];
+      if (!actor.kinematics || !actor.kinematics->link_index(v.eye))
+        fail(t,
+             "task actor '" + v.actor + "' has no link '" + v.eye + "' (it needs a urdf with one)");
+      if (root["goal"]) fail(t, "a scenario has a goal or a task, not both");
+      s.visibility = v;
     }
 
     if (const auto g = root["goal"]) {

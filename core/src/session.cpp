@@ -77,7 +77,7 @@ int exit_code(const Scenario& scenario, const SessionResult& result) {
     case StopReason::TargetReached:
       return 0;
     case StopReason::MaxTicks:
-      return scenario.goal ? 3 : 0;
+      return scenario.goal || scenario.visibility ? 3 : 0;
     case StopReason::Stall:
       return 2;
     case StopReason::NoAgents:
@@ -125,6 +125,7 @@ struct Session::Impl {
   Clock::time_point first_tick{};
   // The goal counts only collision-free when the goal actor has geometry.
   std::optional<ActorCollision> goal_collision;
+  std::optional<VisibilityCheck> visibility;
   std::size_t collision_actor = 0;
   Clock::time_point state_published{};
   std::vector<float> latencies_us;  // a sample per accepted contribution
@@ -412,6 +413,14 @@ struct Session::Impl {
       }
       goal_collision.reset();
     }
+    if (sc.visibility) visibility.emplace(bb.model(), *sc.visibility);
+    // A visibility task succeeds when the view and the actor are clear; its progress is the
+    // cone's and the actor's collision lengths going down.
+    auto visible = [&]() {
+      const auto v = visibility->evaluate(bb.configuration());
+      progress(v.cone_length + v.collision_length + (v.segment_free ? 0.0 : 1.0));
+      return v.visible();
+    };
     auto reached = [&](double dist) {
       if (dist > sc.goal->tolerance) return false;
       return !goal_collision || !goal_collision->evaluate(bb.configuration()).colliding();
@@ -421,6 +430,7 @@ struct Session::Impl {
       progress(*dist);
       if (reached(*dist)) return finish(StopReason::TargetReached, started);
     }
+    if (visibility && visible()) return finish(StopReason::TargetReached, started);
 
     const auto period = to_duration(sc.timing.tick_period);
     first_tick = Clock::now();
@@ -484,7 +494,10 @@ struct Session::Impl {
       result.ticks = bb.tick();
 
       const auto dist = distance();
-      if (dist) {
+      if (visibility) {
+        if (visible()) return finish(StopReason::TargetReached, started);
+        if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
+      } else if (dist) {
         progress(*dist);
         if (reached(*dist)) return finish(StopReason::TargetReached, started);
         if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
@@ -518,6 +531,7 @@ struct Session::Impl {
     if (s.scenario_.goal)
       result.goal_distance = goal_distance(bb.model(), bb.configuration(), *s.scenario_.goal);
     result.final_configuration = bb.configuration();
+    if (visibility) result.visibility = visibility->evaluate(bb.configuration());
     if (goal_collision) {
       const auto c = goal_collision->evaluate(bb.configuration());
       result.collision_length = c.length;
@@ -576,6 +590,16 @@ struct Session::Impl {
       out << "latency_p50_us: " << *result.latency_p50_us << "\n"
           << "latency_p99_us: " << *result.latency_p99_us << "\n";
     if (result.goal_distance) out << "goal_distance: " << *result.goal_distance << "\n";
+    if (result.visibility) {
+      out << "visible: " << (result.visibility->visible() ? "true" : "false") << "\n"
+          << "segment_free: " << (result.visibility->segment_free ? "true" : "false") << "\n"
+          << "cone_free: " << (result.visibility->cone_free ? "true" : "false") << "\n"
+          << "cone_length: " << result.visibility->cone_length << "\n"
+          << "blocked_by: [";
+      for (std::size_t i = 0; i < result.visibility->blockers.size(); ++i)
+        out << (i ? ", " : "") << result.visibility->blockers[i];
+      out << "]\n";
+    }
     if (result.collision_length)
       out << "collision_length: " << *result.collision_length << "\n"
           << "crossing_pairs: " << result.crossing_pairs << "\n";
@@ -614,6 +638,17 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
     os << " (distance to '" << scenario.goal->target << "' " << std::setprecision(4)
        << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m)";
   os << "\n";
+  if (r.visibility) {
+    const auto& v = *r.visibility;
+    os << "view:    " << (v.visible() ? "target visible" : "target NOT visible") << " (segment "
+       << (v.segment_free ? "free" : "blocked") << ", cone of " << scenario.visibility->cone_min
+       << " m " << (v.cone_free ? "free" : "blocked") << ")";
+    if (!v.blockers.empty()) {
+      os << "; blocked by";
+      for (const auto& b : v.blockers) os << " " << b;
+    }
+    os << "\n";
+  }
   if (r.collision_length) {
     if (r.crossing_pairs == 0)
       os << "collision: none (" << r.collision_actor << " against the scene)\n";

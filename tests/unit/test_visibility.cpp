@@ -103,5 +103,34 @@ TEST(TrapScenario, Loads) {
   EXPECT_EQ(floor, 4);
 }
 
+// The task's verdict names what blocks the view; through the opening the target is visible;
+// with the trap closed it is not, from anywhere.
+TEST(TrapScenario, VerdictNamesWhatBlocksTheView) {
+  Scenario s = load_scenario(DMU_MODELS_DIR "/../scenarios/trap-visibility.yaml");
+  ASSERT_TRUE(s.visibility);
+  VisibilityCheck check(s.model, *s.visibility);
+  const auto blocked = check.evaluate(s.start);  // the generated start: behind the right panel
+  EXPECT_FALSE(blocked.visible());
+  EXPECT_FALSE(blocked.segment_free);
+  ASSERT_EQ(blocked.blockers.size(), 1u);
+  EXPECT_EQ(blocked.blockers[0], "floor-right");
+  Configuration q = s.start;
+  q[0][0] = -1.0;  // looking down through the opening
+  const auto seen = check.evaluate(q);
+  EXPECT_TRUE(seen.visible());
+  EXPECT_TRUE(seen.blockers.empty());
+  // Close the trap: a lid over the opening.
+  Body lid;
+  lid.name = "lid";
+  Mesh m = make_box(Eigen::Vector3d(0.6, 0.7, 0.03));
+  transform(m, Eigen::Isometry3d(Eigen::Translation3d(0.3, 0.8, -0.015)));
+  lid.mesh = std::make_shared<const Mesh>(m);
+  s.model.bodies.push_back(lid);
+  VisibilityCheck closed(s.model, *s.visibility);
+  const auto shut = closed.evaluate(q);
+  EXPECT_FALSE(shut.visible());
+  EXPECT_EQ(shut.blockers, std::vector<std::string>{"lid"});
+}
+
 }  // namespace
 }  // namespace dmu

@@ -28,6 +28,16 @@ struct Timing {
   double startup_timeout = 30.0;  // seconds to wait for the scenario's agents to join
 };
 
+// Success of a visibility check (paper §III-IV): from the actor's eye, the segment to the
+// target and the cone of radius cone_min around it cross no static body, and the actor
+// collides with nothing (its joints are within their limits by construction).
+struct VisibilityTask {
+  std::string actor;
+  std::string target;
+  std::string eye = "eye";
+  double cone_min = 0.02;  // metres
+};
+
 struct Scenario {
   std::string name;
   std::string source;  // file name or "<built-in>", for messages
@@ -38,6 +48,7 @@ struct Scenario {
   Configuration start;
   std::vector<AgentSpec> agents;
   std::optional<Goal> goal;
+  std::optional<VisibilityTask> visibility;
   StopCriteria stop;
   Timing timing;
 };

@@ -13,6 +13,7 @@
 #include "dmu/core/blackboard.hpp"
 #include "dmu/core/bus.hpp"
 #include "dmu/core/scenario.hpp"
+#include "dmu/core/visibility.hpp"
 
 namespace dmu {
 
@@ -43,6 +44,7 @@ struct SessionResult {
   std::uint64_t ticks = 0;  // ticks applied
   std::optional<double> goal_distance;
   // The goal actor against everything else at the end, when it has geometry.
+  std::optional<VisibilityVerdict> visibility;  // a visibility task's verdict at the end
   std::optional<double> collision_length;
   std::string collision_actor;
   std::size_t crossing_pairs = 0;

@@ -6,8 +6,14 @@
 // otherwise, between a minimum (its start) and a maximum given by the task.
 
 #include <Eigen/Geometry>
+#include <optional>
+#include <string>
+#include <vector>
 
+#include "dmu/core/collision.hpp"
 #include "dmu/core/geometry.hpp"
+#include "dmu/core/scenario.hpp"
+#include "dmu/core/scene_collision.hpp"
 
 namespace dmu {
 
@@ -25,5 +31,36 @@ bool axis_inside_cone(const Eigen::Vector3d& ys, const Eigen::Vector3d& apex,
 // [minimum, maximum].
 double adapt_cone_radius(double radius, bool axis_inside, double minimum, double maximum,
                          double factor = 1.1);
+
+struct VisibilityVerdict {
+  bool segment_free = false;
+  bool cone_free = false;
+  bool collision_free = false;
+  double cone_length = 0.0;           // the minimum cone's collision-line length
+  double collision_length = 0.0;      // the actor's against the scene
+  std::vector<std::string> blockers;  // static bodies the segment or the cone crosses
+  bool visible() const { return segment_free && cone_free && collision_free; }
+};
+
+// The success test of a visibility task, against each static body (so that a failure can say
+// which one blocks).
+class VisibilityCheck {
+ public:
+  VisibilityCheck(const SceneModel& model, const VisibilityTask& task);
+  VisibilityVerdict evaluate(const Configuration& q) const;
+
+ private:
+  struct Named {
+    std::string name;
+    CollisionModel model;
+  };
+  std::vector<Actor> actors_;
+  std::size_t actor_;
+  std::size_t eye_link_;
+  Eigen::Vector3d target_;
+  double cone_min_;
+  std::vector<Named> bodies_;
+  ActorCollision collision_;
+};
 
 }  // namespace dmu
