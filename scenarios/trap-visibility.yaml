@@ -33,9 +33,9 @@ targets:
 task: {kind: visibility, actor: manikin, target: element, cone_min: 0.02}
 agents:
   - {id: attraction, kind: attraction, actor: manikin, dofs: [x, y, theta], rate: 2,
-     params: {target: element, standoff: 0.55}}
+     params: {target: element, standoff: 0.3}}
   - {id: repulsion, kind: repulsion, actor: manikin, dofs: [x, y, theta]}
   - {id: cone, kind: head, actor: manikin, dofs: [head_flexion, head_rotation],
      params: {target: element, comfort: {head_flexion: [0, 25], head_rotation: [-45, 45]}}}
   - {id: visual, kind: visibility, actor: manikin, dofs: [x, y, theta],
-     params: {target: element, cone_min: 0.02, cone_max: 0.08}}
+     params: {target: element, cone_min: 0.02, cone_max: 0.08, step_translation: 0.05, step_rotation: 3}}
