@@ -212,6 +212,7 @@ SubmitResult Blackboard::submit(const Contribution& c) {
   if (c.actor != actor.name)
     return refuse(Refusal::WrongActor, "'" + c.actor + "' instead of '" + actor.name + "'");
   seen_.assign(actor.dofs.size(), false);
+  index_.clear();
   for (const auto& [name, value] : c.deltas) {
     const auto di = actor.dof_index(name);
     if (!di) return refuse(Refusal::UnknownDof, "'" + name + "' of actor '" + actor.name + "'");
@@ -219,10 +220,12 @@ SubmitResult Blackboard::submit(const Contribution& c) {
     if (!agent_may_drive_[agent][*di])
       return refuse(Refusal::ForbiddenDof, "'" + name + "' for agent '" + spec.id + "'");
     seen_[*di] = true;
+    index_.push_back(*di);
   }
+  // Written only once every delta has passed, so a refusal leaves the pending answer alone.
   std::vector<double>& delta = pending_[agent].delta;
   std::fill(delta.begin(), delta.end(), 0.0);
-  for (const auto& [name, value] : c.deltas) delta[*actor.dof_index(name)] = value;
+  for (std::size_t k = 0; k < index_.size(); ++k) delta[index_[k]] = c.deltas[k].second;
   normalise(actor, delta, params_.delta_pos, params_.delta_or);
   answered_[agent] = true;
   ++accepted_;

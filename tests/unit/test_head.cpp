@@ -11,6 +11,7 @@
 #include "dmu/core/blackboard.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/scenario.hpp"
+#include "manikin.hpp"
 
 namespace dmu {
 namespace {
@@ -21,19 +22,8 @@ using test::diagnostic;
 constexpr double kDeg = std::numbers::pi / 180;
 
 Scenario scene(const std::string& target, const std::string& start = "{}") {
-  return parse_scenario(std::string(R"(name: head
-delta_pos: 0.01
-delta_or: 1
-actors:
-  - name: manikin
-    urdf: )") + DMU_MODELS_DIR +
-                            R"(/manikin/manikin.urdf
-    dofs:
-      - {name: x, type: translational, lower: -5, upper: 5}
-      - {name: y, type: translational, lower: -5, upper: 5}
-      - {name: theta, type: rotational, continuous: true}
-    start: )" + start + R"(
-targets:
+  return parse_scenario("name: head\ndelta_pos: 0.01\ndelta_or: 1\nactors:\n" +
+                            test::manikin_actor(start) + R"(targets:
   - {name: thing, position: )" +
                             target + R"(}
 agents:

@@ -7,6 +7,7 @@
 #include "dmu/core/agents.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/scene_collision.hpp"
+#include "manikin.hpp"
 
 namespace dmu {
 namespace {
@@ -176,15 +177,8 @@ delta_or: 1
 environment:
   - {name: shelf, box: {size: [0.3, 0.6, 0.05]}, pose: {xyz: [0.2, 0.41, 0.95]}}
 actors:
-  - name: manikin
-    urdf: )") + DMU_MODELS_DIR +
-                           R"(/manikin/manikin.urdf
-    dofs:
-      - {name: x, type: translational, lower: -5, upper: 5}
-      - {name: y, type: translational, lower: -5, upper: 5}
-      - {name: theta, type: rotational, continuous: true}
-    start: {right_shoulder_flexion: 10, right_elbow: 20}
-agents:
+)") + test::manikin_actor("{right_shoulder_flexion: 10, right_elbow: 20}") +
+                           R"(agents:
   - {id: repulsion, kind: repulsion, actor: manikin, dofs: [x, y, right_shoulder_flexion, right_elbow]}
 )";
   const Scenario s = parse_scenario(text, "arm.yaml");

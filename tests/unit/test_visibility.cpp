@@ -7,6 +7,7 @@
 #include "dmu/core/collision.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/visibility.hpp"
+#include "manikin.hpp"
 
 namespace dmu {
 namespace {
@@ -51,16 +52,10 @@ delta_or: 1
 environment:
   - {name: panel, box: {size: [1.0, 0.05, 2.0]}, pose: {xyz: [-0.46, 1.5, 1.0]}}
 actors:
-  - name: manikin
-    urdf: )";
+)";
 
 Scenario scene() {
-  return parse_scenario(std::string(kScene) + DMU_MODELS_DIR + R"(/manikin/manikin.urdf
-    dofs:
-      - {name: x, type: translational, lower: -5, upper: 5}
-      - {name: y, type: translational, lower: -5, upper: 5}
-      - {name: theta, type: rotational, continuous: true}
-targets:
+  return parse_scenario(std::string(kScene) + test::manikin_actor() + R"(targets:
   - {name: thing, position: [0, 3, 1.5]}
 agents:
   - {id: visual, kind: visibility, actor: manikin, dofs: [x, y, theta],

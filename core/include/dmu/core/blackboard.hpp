@@ -133,7 +133,8 @@ class Blackboard {
   std::vector<std::string> origin_;
   std::vector<Pending> pending_;  // per agent; `answered_` says which hold this tick's answer
   std::vector<bool> answered_;
-  std::vector<bool> seen_;  // scratch for submit()
+  std::vector<bool> seen_;          // scratch for submit()
+  std::vector<std::size_t> index_;  // scratch for submit(): the DOF of each delta
   BlackboardParams params_;
   std::uint64_t tick_ = 0;
   std::array<std::uint64_t, kRefusalCount> refusals_{};
