@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
       "dmu-blackboard: the blackboard server of dmu-agents. Loads a scenario (YAML), publishes\n"
       "the scene over DDS, runs the agents' contributions through arbitration tick by tick and\n"
       "stops on target reached, max ticks or stall. Without a scenario file it runs the\n"
-      "built-in planar-mobile scenario.\n\n"
+      "built-in trap-visibility scenario (--builtin names another).\n\n"
       "Exit codes: 0 target reached, 1 error, 2 stall (local minimum), 3 max ticks without\n"
       "reaching the goal, 4 no agent joined, 5 stopped by request."};
   std::string scenario_file;
@@ -61,7 +61,10 @@ int main(int argc, char** argv) {
   bool quiet = false;
   double progress = 1.0;
   double tick_period = 0.0;
+  std::string builtin;
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
+  app.add_option("--builtin", builtin,
+                 "run a built-in scenario: trap-visibility (the default) or planar-mobile");
   app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
   app.add_option(
@@ -91,8 +94,8 @@ int main(int argc, char** argv) {
 
   dmu::Scenario scenario;
   try {
-    if (!from_ompl.empty() && !scenario_file.empty()) {
-      std::cerr << "dmu-blackboard: give a scenario file or --from-ompl, not both\n";
+    if (int(!from_ompl.empty()) + int(!scenario_file.empty()) + int(!builtin.empty()) > 1) {
+      std::cerr << "dmu-blackboard: give one of a scenario file, --from-ompl or --builtin\n";
       return 1;
     }
     std::string text;
@@ -100,8 +103,9 @@ int main(int argc, char** argv) {
       text = dmu::scenario_from_ompl_cfg(from_ompl);
       scenario = dmu::parse_scenario(text, from_ompl);
     } else if (scenario_file.empty()) {
-      text = dmu::builtin_scenario_text();
-      scenario = dmu::parse_scenario(text, "<built-in>");
+      if (builtin.empty()) builtin = dmu::kDefaultScenario;
+      scenario = dmu::builtin_scenario(builtin);
+      text = dmu::builtin_scenarios().at(builtin);
     } else {
       std::ifstream in(scenario_file);
       text.assign(std::istreambuf_iterator<char>(in), {});

@@ -1,7 +1,21 @@
-# The built-in scenario is the file scenarios/planar-mobile.yaml, compiled in.
-set(builtin_yaml ${PROJECT_SOURCE_DIR}/scenarios/planar-mobile.yaml)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${builtin_yaml})
-file(READ ${builtin_yaml} DMU_BUILTIN_SCENARIO)
+# The built-in scenarios are files of scenarios/, compiled in with the files they name, so that
+# the main job runs from any directory: the default one (trap-visibility) and planar-mobile.
+set(builtin_scenarios trap-visibility planar-mobile)
+set(builtin_files ../models/manikin/manikin.urdf)  # as the scenarios name them
+set(DMU_BUILTIN_SCENARIOS "")
+foreach(name IN LISTS builtin_scenarios)
+  set(file ${PROJECT_SOURCE_DIR}/scenarios/${name}.yaml)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file})
+  file(READ ${file} text)
+  string(APPEND DMU_BUILTIN_SCENARIOS "    {\"${name}\", R\"dmu_file(${text})dmu_file\"},\n")
+endforeach()
+set(DMU_BUILTIN_FILES "")
+foreach(name IN LISTS builtin_files)
+  set(file ${PROJECT_SOURCE_DIR}/scenarios/${name})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file})
+  file(READ ${file} text)
+  string(APPEND DMU_BUILTIN_FILES "    {\"${name}\", R\"dmu_file(${text})dmu_file\"},\n")
+endforeach()
 configure_file(src/builtin_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp @ONLY)
 
 add_library(dmu_core STATIC
@@ -18,6 +32,7 @@ add_library(dmu_core STATIC
   src/scene_collision.cpp
   src/ompl_import.cpp
   src/kinematics.cpp
+  src/report.cpp
   src/visibility.cpp)
 add_library(dmu::core ALIAS dmu_core)
 target_include_directories(dmu_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -2,14 +2,27 @@
 # Runs one session on this machine: every agent of the scenario as its own process, then the
 # blackboard in the foreground. Agents stop with the session; Ctrl-C stops everything.
 # Usage: deploy/run-scenario.sh [SCENARIO.yaml | --from-ompl PROBLEM.cfg] [dmu-blackboard options...]
-# The DDS domain is $DMU_DOMAIN, or a random one so that sessions on one host never meet.
+# The DDS domain is $DMU_DOMAIN, or the first of 1-19 no other session of this host holds (a
+# lock file in /tmp, held while the session runs), so that sessions on one host never meet.
+# Those domains' UDP ports stay below Linux's ephemeral port range (docs/architecture.md).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bb="$root/build/blackboard_server/dmu-blackboard"
 agent="$root/build/agents/dmu-agent"
 [[ -x $bb && -x $agent ]] || { echo "run-scenario: build first (deploy/build.sh)" >&2; exit 1; }
 
-export DMU_DOMAIN=${DMU_DOMAIN:-$((100 + RANDOM % 100))}
+if [[ -z ${DMU_DOMAIN:-} ]]; then
+  for d in $(seq 1 19); do
+    exec {lock}>"/tmp/dmu-session-domain-$d.lock"
+    if flock -n "$lock"; then
+      DMU_DOMAIN=$d
+      break
+    fi
+    exec {lock}>&-
+  done
+  [[ -n ${DMU_DOMAIN:-} ]] || { echo "run-scenario: DDS domains 1-19 are all in use on this host; set DMU_DOMAIN" >&2; exit 1; }
+fi
+export DMU_DOMAIN
 
 agents_out=$("$bb" "$@" --print-agents) || exit $?
 mapfile -t agents <<<"$agents_out"

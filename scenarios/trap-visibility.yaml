@@ -7,7 +7,7 @@ mode: lockstep
 angle_unit: deg
 delta_pos: 0.01
 delta_or: 1
-stop: {max_ticks: 3000, stall_ticks: 300}
+stop: {max_ticks: 3000, stall_ticks: 300, stall_epsilon: 0.001}  # a local minimum: under 1 mm of progress in 300 ticks
 environment:
   - {name: floor-left, box: {size: [1.8500, 4.0000, 0.0300]}, pose: {xyz: [-0.8750, 0.5000, -0.0150]}}
   - {name: floor-right, box: {size: [1.2500, 4.0000, 0.0300]}, pose: {xyz: [1.1750, 0.5000, -0.0150]}}
@@ -27,15 +27,22 @@ actors:
       - {name: x, type: translational, lower: -1.5, upper: 1.5}
       - {name: y, type: translational, lower: -1.2, upper: 2.2}
       - {name: theta, type: rotational, continuous: true}
-    start: {x: 1.20, y: -0.80, theta: 0}
+    start: {x: -1.20, y: -0.90, theta: 0}
 targets:
   - {name: element, position: [0.4500, 0.9500, -0.4500]}
-task: {kind: visibility, actor: manikin, target: element, cone_min: 0.02}
+# Success: the segment eye-target and the cone of 2 cm cross nothing, the target within 35 deg
+# of the vision axis (the eyes' vertical reach, DELMIA Human Builder), the eye within the working
+# distance of it, the manikin collision-free. The head's comfort ranges are models/manikin/comfort.yaml's;
+# the trunk's (lumbar flexion 0-20 deg) is ISO 11226's acceptable trunk inclination.
+task: {kind: visibility, actor: manikin, target: element, cone_min: 0.02, field_of_view: 35,
+       max_distance: 0.80,
+       comfort: {lumbar_flexion: [0, 20], head_flexion: [0, 25], head_lateral: [-10, 10],
+                 head_rotation: [-45, 45]}}
 agents:
-  - {id: attraction, kind: attraction, actor: manikin, dofs: [x, y, theta], rate: 2,
+  - {id: attraction, kind: attraction, actor: manikin, dofs: [x, y, theta], rate: 1,
      params: {target: element, standoff: 0.3}}
   - {id: repulsion, kind: repulsion, actor: manikin, dofs: [x, y, theta]}
-  - {id: cone, kind: head, actor: manikin, dofs: [head_flexion, head_rotation],
-     params: {target: element, comfort: {head_flexion: [0, 25], head_rotation: [-45, 45]}}}
+  - {id: cone, kind: head, actor: manikin, dofs: [lumbar_flexion, head_flexion, head_rotation],
+     params: {target: element, comfort: {lumbar_flexion: [0, 20], head_flexion: [0, 25], head_rotation: [-45, 45]}}}
   - {id: visual, kind: visibility, actor: manikin, dofs: [x, y, theta],
-     params: {target: element, cone_min: 0.02, cone_max: 0.08, step_translation: 0.05, step_rotation: 3}}
+     params: {target: element, cone_min: 0.02, cone_max: 0.08}}

@@ -10,12 +10,16 @@ add_executable(dmu_unit_tests
   unit/test_repulsion.cpp
   unit/test_kinematics.cpp
   unit/test_head.cpp
+  unit/test_report.cpp
+  unit/test_trap.cpp
   unit/test_visibility.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
 target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"
-  DMU_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+  DMU_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+  DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+  DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
 gtest_discover_tests(dmu_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
 
 # Integration: real dmu-blackboard and dmu-agent processes over Fast DDS, one domain per test.

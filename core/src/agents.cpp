@@ -56,7 +56,9 @@ void check_keys(const AgentSpec& spec, const YAML::Node& params,
 std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
                                                 const AgentSpec& spec) {
   const YAML::Node params = parse_params(spec);
-  check_keys(spec, params, {"target", "position_deadband", "heading_deadband", "standoff"});
+  check_keys(
+      spec, params,
+      {"target", "position_deadband", "heading_deadband", "standoff", "via", "via_tolerance"});
   AttractionParams p;
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
@@ -74,6 +76,23 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
   p.target_x = d.model.targets[*ti].x;
   p.target_y = d.model.targets[*ti].y;
   p.target_z = d.model.targets[*ti].z;
+  if (const auto via = params["via"]) {
+    if (!via.IsSequence())
+      throw AgentConfigError("agent '" + spec.id + "': via must be a list of target names");
+    for (const auto& v : via) {
+      const auto name = v.IsScalar() ? v.as<std::string>() : std::string();
+      const auto vi = d.model.target_index(name);
+      if (!vi)
+        throw AgentConfigError("agent '" + spec.id + "': via names unknown target '" + name + "'");
+      const Target& t = d.model.targets[*vi];
+      p.via.push_back({t.x, t.y, t.z});
+    }
+  }
+  if (params["via_tolerance"]) {
+    p.via_tolerance = param_number(spec, params["via_tolerance"], "via_tolerance");
+    if (p.via_tolerance <= 0)
+      throw AgentConfigError("agent '" + spec.id + "': via_tolerance must be > 0");
+  }
   auto driven = [&](const char* name) -> std::optional<std::size_t> {
     for (const auto& dof : spec.dofs)
       if (dof == name) return actor.dof_index(name);
@@ -210,13 +229,15 @@ std::unique_ptr<AgentAlgorithm> make_visibility(const SessionDescription& d,
   if (params["cone_max"]) p.cone_max = param_number(spec, params["cone_max"], "cone_max");
   if (!(p.cone_min > 0 && p.cone_min <= p.cone_max))
     throw AgentConfigError("agent '" + spec.id + "': need 0 < cone_min <= cone_max");
+  // Differences at the cone's scale: a step far below it follows the triangulation and the
+  // sight lines' discrete crossings, not the view.
   const double step_t = params["step_translation"]
                             ? param_number(spec, params["step_translation"], "step_translation")
-                            : 1e-3;
+                            : p.cone_min;
   const double step_r =
-      params["step_rotation"]
-          ? param_number(spec, params["step_rotation"], "step_rotation") * std::numbers::pi / 180
-          : 1e-3;
+      (params["step_rotation"] ? param_number(spec, params["step_rotation"], "step_rotation")
+                               : 3.0) *
+      std::numbers::pi / 180;
   if (!(step_t > 0 && step_r > 0))
     throw AgentConfigError("agent '" + spec.id + "': steps must be > 0");
   for (const auto& name : spec.dofs) {
@@ -269,14 +290,27 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
   const double px = p_.x ? q[*p_.x] : 0.0;
   const double py = p_.y ? q[*p_.y] : 0.0;
   const double pz = p_.z ? q[*p_.z] : 0.0;
-  const double ux = p_.x ? p_.target_x - px : 0.0;
-  const double uy = p_.y ? p_.target_y - py : 0.0;
-  const double uz = p_.z ? p_.target_z - pz : 0.0;
-  const double distance = std::sqrt(ux * ux + uy * uy + uz * uz);
+  auto offset = [&](double tx, double ty, double tz) {
+    return Eigen::Vector3d(p_.x ? tx - px : 0.0, p_.y ? ty - py : 0.0, p_.z ? tz - pz : 0.0);
+  };
+  // Intermediate targets first, in order, each passed once within via_tolerance.
+  while (next_via_ < p_.via.size()) {
+    const auto& v = p_.via[next_via_];
+    if (offset(v[0], v[1], v[2]).norm() > p_.via_tolerance) break;
+    ++next_via_;
+  }
+  const bool via = next_via_ < p_.via.size();
+  const Eigen::Vector3d u =
+      via ? offset(p_.via[next_via_][0], p_.via[next_via_][1], p_.via[next_via_][2])
+          : offset(p_.target_x, p_.target_y, p_.target_z);
+  const double ux = u.x(), uy = u.y(), uz = u.z();
+  const double distance = u.norm();
   const double pos_band = p_.position_deadband.value_or(0.5 * state.delta_pos);
   out.diagnostics.emplace_back("distance", distance);
-  // Toward the target until `standoff` from it; back off if closer.
-  const double error = distance - p_.standoff;
+  if (!p_.via.empty()) out.diagnostics.emplace_back("via_passed", static_cast<double>(next_via_));
+  // Toward the target until `standoff` from it; back off if closer. Intermediate targets
+  // are passed through.
+  const double error = distance - (via ? 0.0 : p_.standoff);
   if (std::abs(error) > pos_band && distance > 0.0) {
     const double sign = error > 0 ? 1.0 : -1.0;
     if (p_.x) out.deltas.emplace_back("x", sign * ux);
@@ -400,6 +434,11 @@ double VisibilityAgent::cone_length(const Eigen::Vector3d& apex) const {
       .length;
 }
 
+double VisibilityAgent::criterion(const Eigen::Vector3d& apex, bool surface) const {
+  return surface ? cone_length(apex)
+                 : sightline_inside_length(*environment_, apex, p_.target, radius_);
+}
+
 void VisibilityAgent::compute(const StateData& state, Contribution& out) {
   std::vector<double> q = state.q.at(p_.actor);
   const Eigen::Isometry3d eye = eye_pose(q);
@@ -408,6 +447,8 @@ void VisibilityAgent::compute(const StateData& state, Contribution& out) {
       radius_, axis_inside_cone(eye.linear().col(1), eye.translation(), p_.target, radius_),
       p_.cone_min, p_.cone_max);
   const double l0 = cone_length(eye.translation());
+  const double inside =
+      sightline_inside_length(*environment_, eye.translation(), p_.target, radius_);
   // The segment ST itself: a needle of a cone.
   const CollisionModel needle(make_view_cone(eye.translation(), p_.target,
                                              1e-4 * (p_.target - eye.translation()).norm(), 3));
@@ -417,18 +458,29 @@ void VisibilityAgent::compute(const StateData& state, Contribution& out) {
   out.diagnostics.emplace_back("cone_length", l0);
   out.diagnostics.emplace_back("cone_radius", radius_);
   out.diagnostics.emplace_back("segment_blocked", blocked ? 1.0 : 0.0);
+  out.diagnostics.emplace_back("sightline_length", inside);
   if (l0 == 0.0) return;
-  for (std::size_t k = 0; k < p_.dofs.size(); ++k) {
-    const std::size_t d = p_.dofs[k];
-    const double q0 = q[d];
-    q[d] = q0 + p_.steps[k];
-    const double plus = cone_length(eye_pose(q).translation());
-    q[d] = q0 - p_.steps[k];
-    const double minus = cone_length(eye_pose(q).translation());
-    q[d] = q0;
-    const double g = (plus - minus) / (2.0 * p_.steps[k]);
-    if (g != 0.0) out.deltas.emplace_back(names_[k], -g);
-  }
+  // The gradient of the sight lines' length inside matter; of the surface's intersection line
+  // when no sight line is inside (a thin body between them) or none of the differences moves a
+  // sight line (it is piecewise smooth: a wall square to the lines gives the same length over a
+  // small step).
+  auto descend = [&](bool surface) {
+    out.deltas.clear();
+    for (std::size_t k = 0; k < p_.dofs.size(); ++k) {
+      const std::size_t d = p_.dofs[k];
+      const double q0 = q[d];
+      q[d] = q0 + p_.steps[k];
+      const double plus = criterion(eye_pose(q).translation(), surface);
+      q[d] = q0 - p_.steps[k];
+      const double minus = criterion(eye_pose(q).translation(), surface);
+      q[d] = q0;
+      const double g = (plus - minus) / (2.0 * p_.steps[k]);
+      // Differences of lengths of some metres below 1e-9 m are rounding, not a direction.
+      if (std::abs(plus - minus) > 1e-9) out.deltas.emplace_back(names_[k], -g);
+    }
+  };
+  if (inside > 0.0) descend(false);
+  if (out.deltas.empty()) descend(true);
 }
 
 void ConstantAgent::compute(const StateData&, Contribution& out) {

@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -22,8 +23,9 @@ namespace {
 
 class Parser {
  public:
-  Parser(std::string source, std::filesystem::path base_dir)
-      : source_(std::move(source)), base_dir_(std::move(base_dir)) {}
+  Parser(std::string source, std::filesystem::path base_dir,
+         const std::map<std::string, std::string>* embedded = nullptr)
+      : source_(std::move(source)), base_dir_(std::move(base_dir)), embedded_(embedded) {}
 
   [[noreturn]] void fail(const YAML::Node& node, const std::string& what) const {
     std::ostringstream os;
@@ -183,7 +185,10 @@ class Parser {
     }
 
     if (const auto t = root["task"]) {
-      only_keys(t, {"kind", "actor", "target", "eye", "cone_min"}, "task");
+      only_keys(t,
+                {"kind", "actor", "target", "eye", "cone_min", "field_of_view", "max_distance",
+                 "head", "comfort"},
+                "task");
       const auto kind = text(require(t, "kind", "task"), "task kind");
       if (kind != "visibility")
         fail(t["kind"], "task kind must be 'visibility', not '" + kind + "'");
@@ -192,6 +197,12 @@ class Parser {
       v.target = text(require(t, "target", "task"), "task target");
       if (t["eye"]) v.eye = text(t["eye"], "task eye");
       if (t["cone_min"]) v.cone_min = positive(t["cone_min"], "task cone_min");
+      if (t["field_of_view"]) {
+        v.field_of_view = angle_ * positive(t["field_of_view"], "task field_of_view");
+        if (v.field_of_view > std::numbers::pi)
+          fail(t["field_of_view"], "task field_of_view is a half-angle: at most 180 degrees");
+      }
+      if (t["max_distance"]) v.max_distance = positive(t["max_distance"], "task max_distance");
       const auto ai = s.model.actor_index(v.actor);
       if (!ai) fail(t, "task names unknown actor '" + v.actor + "'");
       if (!s.model.target_index(v.target)) fail(t, "task names unknown target '" + v.target + "'");
@@ -199,6 +210,47 @@ class Parser {
       if (!actor.kinematics || !actor.kinematics->link_index(v.eye))
         fail(t,
              "task actor '" + v.actor + "' has no link '" + v.eye + "' (it needs a urdf with one)");
+      auto has_dof = [&](const std::string& name) {
+        for (const auto& dof : actor.dofs)
+          if (dof.name == name) return true;
+        return false;
+      };
+      if (const auto h = t["head"]) {
+        if (!h.IsMap()) fail(h, "task head must map flexion, lateral and rotation to joints");
+        only_keys(h, {"flexion", "lateral", "rotation"}, "task head");
+        for (auto [key, field] :
+             {std::pair{"flexion", &v.head.flexion}, std::pair{"lateral", &v.head.lateral},
+              std::pair{"rotation", &v.head.rotation}}) {
+          if (!h[key]) {
+            field->clear();  // named roles only: the others are absent
+            continue;
+          }
+          *field = text(h[key], std::string("task head ") + key);
+          if (!has_dof(*field))
+            fail(h[key], "task actor '" + v.actor + "' has no joint '" + *field + "'");
+        }
+      } else {
+        // The defaults name the manikin's joints; an actor without them has no such role.
+        for (auto* field : {&v.head.flexion, &v.head.lateral, &v.head.rotation})
+          if (!has_dof(*field)) field->clear();
+      }
+      if (const auto c = t["comfort"]) {
+        if (!c.IsMap()) fail(c, "task comfort must map joint names to [lower, upper]");
+        for (const auto& kv : c) {
+          ComfortRange r;
+          r.joint = text(kv.first, "task comfort joint");
+          if (!has_dof(r.joint))
+            fail(kv.first, "task actor '" + v.actor + "' has no joint '" + r.joint + "'");
+          const auto& range = kv.second;
+          if (!range.IsSequence() || range.size() != 2)
+            fail(range, "task comfort of '" + r.joint + "' must be [lower, upper]");
+          r.lower = angle_ * number(range[0], "comfort lower");
+          r.upper = angle_ * number(range[1], "comfort upper");
+          if (!(r.lower <= r.upper))
+            fail(range, "task comfort of '" + r.joint + "': lower > upper");
+          v.comfort.push_back(r);
+        }
+      }
       if (root["goal"]) fail(t, "a scenario has a goal or a task, not both");
       s.visibility = v;
     }
@@ -317,6 +369,7 @@ class Parser {
         const YAML::Node mn = b["mesh"];
         only_keys(mn, {"file", "unit", "scale"}, where + " mesh");
         const std::filesystem::path file = text(require(mn, "file", where + " mesh"), "mesh file");
+        if (embedded_) fail(mn, "a built-in scenario cannot name mesh files");
         const std::filesystem::path path = file.is_absolute() ? file : base_dir_ / file;
         double scale = mn["scale"] ? positive(mn["scale"], "mesh scale") : 1.0;
         if (mn["unit"]) {
@@ -359,11 +412,19 @@ class Parser {
   // collision shapes become bodies hanging from those links.
   void add_urdf(const YAML::Node& n, Actor& actor, std::vector<Body>& bodies) const {
     const std::filesystem::path file = text(n, "urdf");
-    const std::filesystem::path path = file.is_absolute() ? file : base_dir_ / file;
-    std::ifstream in(path);
-    if (!in) fail(n, "cannot open the URDF file " + path.string());
+    std::filesystem::path path = file.is_absolute() ? file : base_dir_ / file;
     std::ostringstream xml;
-    xml << in.rdbuf();
+    if (embedded_) {
+      // A built-in scenario carries its files.
+      const auto it = embedded_->find(file.generic_string());
+      if (it == embedded_->end()) fail(n, "the built-in scenario has no file " + file.string());
+      xml << it->second;
+      path = "<built-in>/" + file.generic_string();
+    } else {
+      std::ifstream in(path);
+      if (!in) fail(n, "cannot open the URDF file " + path.string());
+      xml << in.rdbuf();
+    }
     std::shared_ptr<const KinematicModel> kin;
     try {
       kin = std::make_shared<const KinematicModel>(
@@ -501,7 +562,8 @@ class Parser {
 
   std::string source_;
   std::filesystem::path base_dir_;
-  double angle_ = std::numbers::pi / 180.0;  // scenario angles are in degrees by default
+  const std::map<std::string, std::string>* embedded_;  // the files of a built-in scenario
+  double angle_ = std::numbers::pi / 180.0;             // scenario angles are in degrees by default
 };
 
 }  // namespace
@@ -509,6 +571,18 @@ class Parser {
 Scenario parse_scenario(const std::string& yaml_text, const std::string& source,
                         const std::filesystem::path& base_dir) {
   return Parser(source, base_dir).parse(yaml_text);
+}
+
+Scenario builtin_scenario(std::string_view name) {
+  const auto& all = builtin_scenarios();
+  const auto it = all.find(std::string(name));
+  if (it == all.end()) {
+    std::string names;
+    for (const auto& [n, text] : all) names += (names.empty() ? "" : ", ") + n;
+    throw ScenarioError("no built-in scenario '" + std::string(name) + "' (there are: " + names +
+                        ")");
+  }
+  return Parser("<built-in " + it->first + ">", ".", &builtin_files()).parse(it->second);
 }
 
 Scenario load_scenario(const std::filesystem::path& file) {

@@ -9,6 +9,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "dmu/core/report.hpp"
 #include "dmu/core/scene_collision.hpp"
 
 namespace dmu {
@@ -129,6 +130,10 @@ struct Session::Impl {
   std::size_t collision_actor = 0;
   Clock::time_point state_published{};
   std::vector<float> latencies_us;  // a sample per accepted contribution
+  // A visibility task's view at every tick, for the report; ε_c as the agents last reported it.
+  std::vector<ViewSample> view_samples;
+  std::optional<double> cone_radius;
+  std::optional<std::size_t> x_dof, y_dof;  // the task actor's root position, for the report
 
   explicit Impl(Session& session) : s(session), bb(session.blackboard_) {
     for (const auto& a : bb.agents())
@@ -192,6 +197,9 @@ struct Session::Impl {
     if (auto* c = std::get_if<Contribution>(&input)) {
       const auto r = bb.submit(*c);
       if (r.accepted()) {
+        if (visibility)
+          for (const auto& [name, value] : c->diagnostics)
+            if (name == "cone_radius") cone_radius = value;
         latencies_us.push_back(static_cast<float>(
             std::chrono::duration<double, std::micro>(Clock::now() - state_published).count()));
         if (!c->deltas.empty())
@@ -413,12 +421,24 @@ struct Session::Impl {
       }
       goal_collision.reset();
     }
-    if (sc.visibility) visibility.emplace(bb.model(), *sc.visibility);
-    // A visibility task succeeds when the view and the actor are clear; its progress is the
-    // cone's and the actor's collision lengths going down.
+    if (sc.visibility) {
+      visibility.emplace(bb.model(), *sc.visibility);
+      const Actor& actor = bb.model().actors[*bb.model().actor_index(sc.visibility->actor)];
+      x_dof = actor.dof_index("x");
+      y_dof = actor.dof_index("y");
+    }
+    // A visibility task succeeds when the view and the actor are clear, the target in the
+    // field of view and the eye at a working distance; its progress is the cone's and the
+    // actor's collision lengths, the gaze angle beyond the field of view and the distance
+    // beyond the working one going down.
     auto visible = [&]() {
       const auto v = visibility->evaluate(bb.configuration());
-      progress(v.cone_length + v.collision_length + (v.segment_free ? 0.0 : 1.0));
+      const VisibilityTask& task = *sc.visibility;
+      const double beyond_reach =
+          task.max_distance ? std::max(0.0, v.eye_distance - *task.max_distance) : 0.0;
+      progress(v.cone_length + v.collision_length + (v.segment_free ? 0.0 : 1.0) +
+               std::max(0.0, v.gaze_angle - task.field_of_view) + beyond_reach);
+      record_view(v);
       return v.visible();
     };
     auto reached = [&](double dist) {
@@ -521,6 +541,24 @@ struct Session::Impl {
     }
   }
 
+  void record_view(const VisibilityVerdict& v) {
+    ViewSample sample;
+    sample.tick = bb.tick();
+    sample.segment_free = v.segment_free;
+    sample.cone_free = v.cone_free;
+    sample.collision_free = v.collision_free;
+    sample.in_view = v.in_view;
+    sample.cone_length = v.cone_length;
+    sample.collision_length = v.collision_length;
+    sample.gaze_angle = v.gaze_angle;
+    sample.eye_distance = v.eye_distance;
+    sample.cone_radius = cone_radius;
+    const auto& q = bb.configuration()[*bb.model().actor_index(s.scenario_.visibility->actor)];
+    if (x_dof) sample.x = q[*x_dof];
+    if (y_dof) sample.y = q[*y_dof];
+    view_samples.push_back(sample);
+  }
+
   SessionResult finish(StopReason reason, Clock::time_point started) {
     if (row_pending) {
       write_row(bb.tick(), row_contributors);
@@ -569,7 +607,16 @@ struct Session::Impl {
     event(EventKind::SessionStopped, "", std::string(to_string(reason)));
     trajectory.flush();
     events.flush();
-    if (!s.options_.results_dir.empty()) write_summary_file();
+    if (!s.options_.results_dir.empty()) {
+      write_summary_file();
+      if (visibility) {
+        try {
+          write_visibility_report(s.options_.results_dir, s.scenario_, result, view_samples);
+        } catch (const std::exception& e) {
+          log(std::string("warning: no report: ") + e.what());
+        }
+      }
+    }
     return result;
   }
 
@@ -594,6 +641,10 @@ struct Session::Impl {
       out << "visible: " << (result.visibility->visible() ? "true" : "false") << "\n"
           << "segment_free: " << (result.visibility->segment_free ? "true" : "false") << "\n"
           << "cone_free: " << (result.visibility->cone_free ? "true" : "false") << "\n"
+          << "in_view: " << (result.visibility->in_view ? "true" : "false") << "\n"
+          << "within_reach: " << (result.visibility->within_reach ? "true" : "false") << "\n"
+          << "gaze_angle_deg: " << result.visibility->gaze_angle * 180 / std::numbers::pi << "\n"
+          << "eye_distance: " << result.visibility->eye_distance << "\n"
           << "cone_length: " << result.visibility->cone_length << "\n"
           << "blocked_by: [";
       for (std::size_t i = 0; i < result.visibility->blockers.size(); ++i)
@@ -648,6 +699,22 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
       for (const auto& b : v.blockers) os << " " << b;
     }
     os << "\n";
+    const VisibilityTask& task = *scenario.visibility;
+    os << "gaze:    " << std::fixed << std::setprecision(1) << v.gaze_angle * 180 / std::numbers::pi
+       << " deg off the vision axis (field of view " << task.field_of_view * 180 / std::numbers::pi
+       << " deg)" << (v.in_view ? "" : ": target outside the field of view") << "; eye "
+       << std::setprecision(2) << v.eye_distance << " m from the target across the floor";
+    if (task.max_distance)
+      os << " (working distance " << *task.max_distance << " m"
+         << (v.within_reach ? ")" : ": too far)");
+    os << "\n";
+    const ComfortFigures c = comfort_figures(scenario.model, task, r.final_configuration);
+    os << "comfort: head inclination " << std::setprecision(1) << c.head_inclination
+       << " deg (ISO 11226 " << to_string(c.inclination_class) << "), neck flexion "
+       << c.neck_flexion << " deg (" << to_string(c.neck_class) << "), lateral tilt "
+       << c.lateral_tilt << " deg (" << to_string(c.lateral_class) << "), RULA neck score "
+       << c.rula_neck << "\n"
+       << std::defaultfloat;
   }
   if (r.collision_length) {
     if (r.crossing_pairs == 0)
@@ -693,7 +760,10 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
     }
     os << "\n";
   }
-  if (!results_dir.empty()) os << "results: " << results_dir.string() << "/\n";
+  if (!results_dir.empty()) {
+    os << "results: " << results_dir.string() << "/\n";
+    if (r.visibility) os << "report:  " << (results_dir / "report.html").string() << "\n";
+  }
 }
 
 }  // namespace dmu

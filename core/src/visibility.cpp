@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <utility>
 
 #include "dmu/core/kinematics.hpp"
 
@@ -38,6 +40,92 @@ Mesh make_view_cone(const Eigen::Vector3d& apex, const Eigen::Vector3d& target, 
   return m;
 }
 
+namespace {
+
+// Where the segment p + t d, t in (0, 1), crosses the triangle (a, b, c), and whether it enters
+// (against the triangle's normal). Möller–Trumbore.
+std::optional<std::pair<double, bool>> segment_crossing(const Eigen::Vector3d& p,
+                                                        const Eigen::Vector3d& d,
+                                                        const Eigen::Vector3d& a,
+                                                        const Eigen::Vector3d& b,
+                                                        const Eigen::Vector3d& c) {
+  const Eigen::Vector3d e1 = b - a, e2 = c - a;
+  const Eigen::Vector3d h = d.cross(e2);
+  const double det = e1.dot(h);
+  if (std::abs(det) < 1e-300) return std::nullopt;  // parallel to the triangle's plane
+  const double inv = 1.0 / det;
+  const Eigen::Vector3d s = p - a;
+  const double u = inv * s.dot(h);
+  if (u < 0.0 || u > 1.0) return std::nullopt;
+  const Eigen::Vector3d qv = s.cross(e1);
+  const double v = inv * d.dot(qv);
+  if (v < 0.0 || u + v > 1.0) return std::nullopt;
+  const double t = inv * e2.dot(qv);
+  if (t <= 0.0 || t >= 1.0) return std::nullopt;
+  return std::pair{t, e1.cross(e2).dot(d) < 0.0};
+}
+
+}  // namespace
+
+double sightline_inside_length(const CollisionModel& environment, const Eigen::Vector3d& apex,
+                               const Eigen::Vector3d& target, double radius, int generators,
+                               double fraction) {
+  const Mesh cone_mesh = make_view_cone(apex, target, radius, generators, fraction);
+  const CollisionModel cone(cone_mesh);
+  thread_local std::vector<TrianglePair> pairs;
+  pairs.clear();
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  find_candidate_pairs(cone, I, environment, I, 0.0, pairs);
+  if (pairs.empty()) return 0.0;
+  // Every environment triangle near the cone, once.
+  thread_local std::vector<std::uint32_t> near;
+  near.clear();
+  for (const auto& pr : pairs) near.push_back(pr.second);
+  std::sort(near.begin(), near.end());
+  near.erase(std::unique(near.begin(), near.end()), near.end());
+
+  const Mesh& env = environment.mesh();
+  thread_local std::vector<std::pair<double, bool>> events;
+  double total = 0.0;
+  // Vertex 1 of the cone mesh is the base's centre, 2.. its rim.
+  for (std::size_t k = 1; k < cone_mesh.vertices.size(); ++k) {
+    const Eigen::Vector3d d = cone_mesh.vertices[k] - apex;
+    events.clear();
+    for (auto tri : near) {
+      const auto& t = env.triangles[tri];
+      if (auto e =
+              segment_crossing(apex, d, env.vertices[t[0]], env.vertices[t[1]], env.vertices[t[2]]))
+        events.push_back(*e);
+    }
+    if (events.empty()) continue;
+    std::sort(events.begin(), events.end());
+    // A line through an edge or a vertex crosses each triangle there: count the crossing once.
+    const double merge = 1e-9;
+    int depth = 0;
+    double from = 0.0, last_t = -1.0;
+    bool last_enter = false;
+    for (const auto& [t, enter] : events) {
+      if (t - last_t < merge && enter == last_enter) continue;
+      last_t = t;
+      last_enter = enter;
+      if (enter) {
+        if (depth++ == 0) from = t;
+      } else if (depth > 0) {
+        if (--depth == 0) {
+          total += (t - from) * d.norm();
+          from = t;
+        }
+      } else {
+        total +=
+            (t - from) * d.norm();  // the line started inside: from its start (or the last exit)
+        from = t;
+      }
+    }
+    if (depth > 0) total += (1.0 - from) * d.norm();  // ends inside (or an open surface)
+  }
+  return total;
+}
+
 bool axis_inside_cone(const Eigen::Vector3d& ys, const Eigen::Vector3d& apex,
                       const Eigen::Vector3d& target, double radius) {
   const Eigen::Vector3d u = target - apex;
@@ -52,6 +140,8 @@ VisibilityCheck::VisibilityCheck(const SceneModel& model, const VisibilityTask& 
       actor_(*model.actor_index(task.actor)),
       eye_link_(*model.actors[actor_].kinematics->link_index(task.eye)),
       cone_min_(task.cone_min),
+      field_of_view_(task.field_of_view),
+      max_distance_(task.max_distance),
       collision_(model, actor_) {
   const Target& t = model.targets[*model.target_index(task.target)];
   target_ = Eigen::Vector3d(t.x, t.y, t.z);
@@ -67,7 +157,13 @@ VisibilityVerdict VisibilityCheck::evaluate(const Configuration& q) const {
   const auto c = collision_.evaluate(q);
   v.collision_length = c.length;
   v.collision_free = !c.colliding();
-  if ((target_ - eye).norm() == 0.0) return v;
+  const Eigen::Vector3d u = target_ - eye;
+  v.eye_distance = u.head<2>().norm();
+  v.within_reach = !max_distance_ || v.eye_distance <= *max_distance_;
+  if (u.norm() == 0.0) return v;
+  const Eigen::Vector3d ys = frames[eye_link_].linear().col(1);
+  v.gaze_angle = std::atan2(ys.cross(u).norm(), ys.dot(u));
+  v.in_view = v.gaze_angle <= field_of_view_;
   const CollisionModel cone(make_view_cone(eye, target_, cone_min_));
   const CollisionModel needle(make_view_cone(eye, target_, 1e-4 * (target_ - eye).norm(), 3));
   v.segment_free = v.cone_free = true;

@@ -61,11 +61,38 @@ class Processes : public ::testing::Test {
   int agent_runs_ = 0;
 };
 
+// The README's main job: the built-in trap-visibility check with its four agents as processes
+// ends with the target visible and a report.
+TEST_F(Processes, TheTrapVisibilityCheckSucceedsWithItsReport) {
+  std::vector<std::unique_ptr<Process>> agents;
+  for (auto [kind, id] :
+       {std::pair{"attraction", "attraction"}, std::pair{"repulsion", "repulsion"},
+        std::pair{"head", "cone"}, std::pair{"visibility", "visual"}})
+    agents.push_back(agent(kind, id));
+  auto bb = blackboard("run");
+  const auto code = bb->wait_exit(60s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  const std::string out = bb->output();
+  EXPECT_NE(out.find("view:    target visible"), std::string::npos) << out;
+  EXPECT_NE(out.find("comfort: head inclination"), std::string::npos) << out;
+  EXPECT_NE(out.find("report:  " + (dir_ / "run" / "report.html").string()), std::string::npos)
+      << out;
+  for (const char* file : {"report.html", "report.json", "view.csv", "trajectory.csv"})
+    EXPECT_TRUE(fs::exists(dir_ / "run" / file)) << file;
+  const std::string summary = read_file(dir_ / "run" / "summary.yaml");
+  EXPECT_NE(summary.find("visible: true"), std::string::npos) << summary;
+  // Every agent joined from its own process and none was lost.
+  for (const char* id : {"attraction", "repulsion", "cone", "visual"})
+    EXPECT_NE(out.find("agent '" + std::string(id) + "'"), std::string::npos) << id;
+  EXPECT_EQ(out.find("not alive"), std::string::npos) << out;
+}
+
 // The built-in scenario: a planar mobile, an attraction agent and a drift agent in three processes.
 TEST_F(Processes, PlanarMobileReachesItsTarget) {
   auto a = agent("attraction", "attraction");
   auto d = agent("constant", "drift");
-  auto bb = blackboard("run");
+  auto bb = blackboard("run", {"--builtin", "planar-mobile"});
   const auto code = bb->wait_exit(60s);
   ASSERT_TRUE(code) << bb->output();
   EXPECT_EQ(*code, 0) << bb->output();
@@ -81,25 +108,32 @@ TEST_F(Processes, PlanarMobileReachesItsTarget) {
   EXPECT_TRUE(d->wait_exit(10s));
 }
 
+// Four agent processes on the trap check, twice: the same trajectory and view, byte for byte.
 TEST_F(Processes, TwoLockstepRunsGiveByteIdenticalTrajectories) {
-  std::string first;
+  std::string first, first_view;
   for (int run = 0; run < 2; ++run) {
     const std::string name = "run" + std::to_string(run);
-    auto a = agent("attraction", "attraction");
-    auto d = agent("constant", "drift");
+    std::vector<std::unique_ptr<Process>> agents;
+    for (auto [kind, id] :
+         {std::pair{"attraction", "attraction"}, std::pair{"repulsion", "repulsion"},
+          std::pair{"head", "cone"}, std::pair{"visibility", "visual"}})
+      agents.push_back(agent(kind, id));
     // Different session ids: the trajectory must not depend on them either.
     const std::string session = run == 0 ? "first" : "second";
     auto bb = blackboard(name, {"--session-id", session});
     const auto code = bb->wait_exit(60s);
     ASSERT_TRUE(code && *code == 0) << bb->output();
     const std::string traj = read_file(dir_ / name / "trajectory.csv");
+    const std::string view = read_file(dir_ / name / "view.csv");
     ASSERT_GT(traj.size(), 1000u);
-    if (run == 0)
+    if (run == 0) {
       first = traj;
-    else
+      first_view = view;
+    } else {
       EXPECT_TRUE(traj == first) << "trajectories differ between two lockstep runs";
-    a->wait_exit(10s);
-    d->wait_exit(10s);
+      EXPECT_TRUE(view == first_view) << "views differ between two lockstep runs";
+    }
+    for (auto& a : agents) a->wait_exit(10s);
   }
 }
 
@@ -142,7 +176,8 @@ TEST_F(Processes, KilledAgentIsNoticedAndTheSessionFinishes) {
 TEST_F(Processes, RealtimeSessionOverDdsReachesItsTarget) {
   auto a = agent("attraction", "attraction");
   auto d = agent("constant", "drift");
-  auto bb = blackboard("run", {"--mode", "realtime", "--tick-period", "0.002"});
+  auto bb = blackboard(
+      "run", {"--builtin", "planar-mobile", "--mode", "realtime", "--tick-period", "0.002"});
   const auto code = bb->wait_exit(60s);
   ASSERT_TRUE(code) << bb->output();
   EXPECT_EQ(*code, 0) << bb->output();
@@ -288,7 +323,7 @@ TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {
   }
   // An agent whose id is not in the scenario says so and exits with 2.
   auto stray = agent("attraction", "stray");
-  auto bb = blackboard("run", {"--mode", "realtime"});
+  auto bb = blackboard("run", {"--builtin", "planar-mobile", "--mode", "realtime"});
   const auto stray_code = stray->wait_exit(30s);
   ASSERT_TRUE(stray_code);
   EXPECT_EQ(*stray_code, 2);

@@ -114,14 +114,16 @@ inline std::string read_file(const std::filesystem::path& p) {
 }
 
 // A DDS domain of its own for a test, held by a lock file in /tmp while the lease lives, so
-// that tests running in parallel never meet. Domains 20-99 and 200-232: bench/run uses
-// 100-199. A lock whose owner process is gone is taken over.
+// that tests running in parallel never meet. Domains 20-79 and 215-232, whose UDP ports
+// (7400 + 250 d + ...) lie outside Linux's ephemeral range 32768-60999, where any process's
+// outgoing socket may hold them (docs/architecture.md); deploy/run-scenario.sh uses 1-19,
+// bench/run 80-99. A lock whose owner process is gone is taken over.
 class DomainLease {
  public:
   explicit DomainLease(const std::string& test_name) {
     std::vector<int> domains;
-    for (int d = 20; d < 100; ++d) domains.push_back(d);
-    for (int d = 200; d <= 232; ++d) domains.push_back(d);
+    for (int d = 20; d < 80; ++d) domains.push_back(d);
+    for (int d = 215; d <= 232; ++d) domains.push_back(d);
     const std::size_t start = std::hash<std::string>{}(test_name) % domains.size();
     for (std::size_t k = 0; k < domains.size(); ++k) {
       const int d = domains[(start + k) % domains.size()];

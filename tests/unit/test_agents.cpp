@@ -26,7 +26,7 @@ double delta_of(const Contribution& c, const std::string& dof) {
 
 class AttractionTest : public ::testing::Test {
  protected:
-  Scenario scenario = parse_scenario(builtin_scenario_text(), "<built-in>");
+  Scenario scenario = builtin_scenario("planar-mobile");
   SessionDescription d = describe(scenario, "s");
   std::size_t index(const std::string& id) const {
     for (std::size_t i = 0; i < d.agents.size(); ++i)

@@ -57,7 +57,7 @@ TEST(Scenario, ParsesUnitsDefaultsAndAgents) {
 }
 
 TEST(Scenario, BuiltInScenarioIsValid) {
-  const Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  const Scenario s = builtin_scenario("planar-mobile");
   EXPECT_EQ(s.name, "planar-mobile");
   EXPECT_EQ(s.agents.size(), 2u);
   EXPECT_TRUE(s.goal);

@@ -5,35 +5,14 @@
 
 #include <thread>
 
-#include "dmu/core/agent_runtime.hpp"
+#include "agent_thread.hpp"
 #include "dmu/core/inprocess_bus.hpp"
 #include "dmu/core/session.hpp"
 
 namespace dmu {
 namespace {
 
-struct AgentThread {
-  InProcessBus::Agent bus;
-  std::atomic<bool> stop{false};
-  int code = -1;
-  std::thread thread;
-  AgentThread(InProcessBus& b, std::string id, std::string kind) : bus(b) {
-    thread = std::thread([this, id, kind] {
-      AgentOptions o;
-      o.id = id;
-      o.kind = kind;
-      o.host = "test";
-      code = run_agent(bus, o, stop);
-    });
-  }
-  void join() {
-    if (thread.joinable()) thread.join();
-  }
-  ~AgentThread() {
-    stop = true;
-    join();
-  }
-};
+using test::AgentThread;
 
 SessionOptions options(const std::string& id) {
   SessionOptions o;
@@ -44,7 +23,7 @@ SessionOptions options(const std::string& id) {
 TEST(Session, PlanarMobileReachesItsTargetInProcess) {
   InProcessBus bus;
   InProcessBus::Server server(bus);
-  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  Scenario s = builtin_scenario("planar-mobile");
   Session session(s, server, options("inproc"));
   AgentThread a(bus, "attraction", "attraction");
   AgentThread d(bus, "drift", "constant");
@@ -67,7 +46,7 @@ TEST(Session, PlanarMobileReachesItsTargetInProcess) {
 TEST(Session, RealtimeTicksOnTheWallClock) {
   InProcessBus bus;
   InProcessBus::Server server(bus);
-  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  Scenario s = builtin_scenario("planar-mobile");
   s.mode = Mode::Realtime;
   s.timing.tick_period = 0.001;
   Session session(s, server, options("rt"));
@@ -84,7 +63,7 @@ TEST(Session, RealtimeTicksOnTheWallClock) {
 TEST(Session, LockstepDoesNotHangOnASilentAgent) {
   InProcessBus bus;
   InProcessBus::Server server(bus);
-  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  Scenario s = builtin_scenario("planar-mobile");
   s.timing.agent_timeout = 0.05;
   s.stop.max_ticks = 3;
   Session session(s, server, options("silent"));
@@ -105,7 +84,7 @@ TEST(Session, LockstepDoesNotHangOnASilentAgent) {
 TEST(Session, LostAgentLeavesTheScheduleAndRejoins) {
   InProcessBus bus;
   InProcessBus::Server server(bus);
-  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  Scenario s = builtin_scenario("planar-mobile");
   s.timing.agent_timeout = 30;  // a hang would show as a test timeout
   s.timing.startup_timeout = 0.5;
   s.goal.reset();
@@ -131,7 +110,7 @@ TEST(Session, LockstepWaitsWhenEveryAgentIsGone) {
     SCOPED_TRACE(comes_back ? "agent comes back" : "agent stays away");
     InProcessBus bus;
     InProcessBus::Server server(bus);
-    Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+    Scenario s = builtin_scenario("planar-mobile");
     s.agents.pop_back();   // attraction only
     s.delta_pos = 0.0005;  // ~20000 ticks: still walking when it is lost
     s.goal->tolerance = 0.001;
@@ -170,7 +149,7 @@ TEST(Session, LockstepWaitsWhenEveryAgentIsGone) {
 TEST(Session, ControlPausesAndChangesRatesFromTheNextTick) {
   InProcessBus bus;
   InProcessBus::Server server(bus);
-  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  Scenario s = builtin_scenario("planar-mobile");
   s.goal.reset();
   s.stop.max_ticks = 30;
   s.stop.stall_ticks = 1000;
@@ -199,7 +178,7 @@ TEST(Session, StallIsReportedAsLocalMinimum) {
   InProcessBus bus;
   InProcessBus::Server server(bus);
   // Only the drift agent: it pushes away from the goal, the distance never improves.
-  Scenario s = parse_scenario(builtin_scenario_text(), "<built-in>");
+  Scenario s = builtin_scenario("planar-mobile");
   s.agents.erase(s.agents.begin());
   s.stop.stall_ticks = 20;
   Session session(s, server, options("stall"));

@@ -3,6 +3,7 @@
 // description plus its own workspace. The agent runtime calls compute() on every state at
 // which the agent is due.
 
+#include <array>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -44,17 +45,22 @@ struct AttractionParams {
   std::string heading = "theta";              // the heading DOF's name: theta or yaw
   double target_x = 0.0, target_y = 0.0, target_z = 0.0;
   std::optional<double> position_deadband;  // metres; default Δpos / 2
-  double standoff = 0.0;                     // metres: stop this far from the target
+  double standoff = 0.0;                    // metres: stop this far from the target
   std::optional<double> heading_deadband;   // radians; default Δor / 2
+  // Intermediate targets (the paper's operator help), passed in order before the target:
+  // each counts as passed once within via_tolerance (the stand-off is for the target only).
+  std::vector<std::array<double, 3>> via;
+  double via_tolerance = 0.05;  // metres
 };
 
 class AttractionAgent final : public AgentAlgorithm {
  public:
-  explicit AttractionAgent(AttractionParams p) : p_(p) {}
+  explicit AttractionAgent(AttractionParams p) : p_(std::move(p)) {}
   void compute(const StateData& state, Contribution& out) override;
 
  private:
   AttractionParams p_;
+  std::size_t next_via_ = 0;  // the agent's own progress: a restarted agent starts over
 };
 
 // Repulsion (paper §III.B, Fig. 11c): contribution -∇l, the gradient of the length of the
@@ -101,10 +107,13 @@ class HeadAgent final : public AgentAlgorithm {
 };
 
 // Visibility ("Visual", paper §III.B): the cone from the eye to a disc of radius ε_c around
-// the target must not cross the environment (the static bodies). Contribution: -∇l of the
-// cone's collision-line length over the DOFs it may drive (the trunk's root DOFs, and head
-// joints where turning helps), by central differences; nothing when the cone is free. ε_c
-// adapts each time it computes (visibility.hpp) between cone_min and cone_max.
+// the target must not cross the environment (the static bodies). Contribution: the negative
+// gradient, over the DOFs it may drive (the trunk's root DOFs, and head joints where turning
+// helps), by central differences, of the cone's collision length — taken as the length of its
+// sight lines inside matter (sightline_inside_length; docs/architecture.md says why not the
+// surface's intersection line), or of the surface's line when no sight line is inside; nothing
+// when the cone is free. ε_c adapts each time it computes (visibility.hpp) between cone_min and
+// cone_max.
 struct VisibilityParams {
   std::size_t actor = 0;
   std::size_t eye_link = 0;
@@ -124,6 +133,9 @@ class VisibilityAgent final : public AgentAlgorithm {
  private:
   Eigen::Isometry3d eye_pose(const std::vector<double>& q) const;
   double cone_length(const Eigen::Vector3d& apex) const;
+  // What the gradient descends: the sight lines' length inside matter, or the cone surface's
+  // intersection-line length.
+  double criterion(const Eigen::Vector3d& apex, bool surface) const;
 
   std::vector<Actor> actors_;
   VisibilityParams p_;

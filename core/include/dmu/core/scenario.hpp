@@ -3,9 +3,12 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dmu/core/model.hpp"
@@ -28,14 +31,35 @@ struct Timing {
   double startup_timeout = 30.0;  // seconds to wait for the scenario's agents to join
 };
 
+// The head joints a comfort report classifies (ISO 11226, RULA), by role; an empty name means
+// the actor has no such joint.
+struct HeadJoints {
+  std::string flexion = "head_flexion";    // positive looks down (neck flexion)
+  std::string lateral = "head_lateral";    // side bend
+  std::string rotation = "head_rotation";  // axial rotation (twist)
+};
+
+// A joint's comfort range (radians), inside its URDF limits (the physiological maximum).
+struct ComfortRange {
+  std::string joint;
+  double lower = 0.0, upper = 0.0;
+};
+
 // Success of a visibility check (paper §III-IV): from the actor's eye, the segment to the
-// target and the cone of radius cone_min around it cross no static body, and the actor
-// collides with nothing (its joints are within their limits by construction).
+// target and the cone of radius cone_min around it cross no static body, the target lies in
+// the field of view (within field_of_view of the vision axis y_s: what the eyes reach without
+// moving the head), the eye is within max_distance of the target across the floor (a working
+// place, not a glimpse from the far end of the bay), and the actor collides with nothing (its
+// joints are within their limits by construction).
 struct VisibilityTask {
   std::string actor;
   std::string target;
   std::string eye = "eye";
-  double cone_min = 0.02;  // metres
+  double cone_min = 0.02;                                  // metres
+  double field_of_view = 35.0 * std::numbers::pi / 180.0;  // radians, half-angle
+  std::optional<double> max_distance;                      // metres, horizontal eye → target
+  HeadJoints head;
+  std::vector<ComfortRange> comfort;  // for the comfort report; joints of the task's actor
 };
 
 struct Scenario {
@@ -64,7 +88,13 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& source,
                         const std::filesystem::path& base_dir = ".");
 Scenario load_scenario(const std::filesystem::path& file);
 
-// The scenario the main job runs when none is given.
-const std::string& builtin_scenario_text();
+// The scenarios compiled in (scenarios/*.yaml of the source tree), by name, and the files they
+// name (the manikin's URDF), by the path they are named with. The main job runs
+// kDefaultScenario when no file is given.
+inline constexpr std::string_view kDefaultScenario = "trap-visibility";
+const std::map<std::string, std::string>& builtin_scenarios();
+const std::map<std::string, std::string>& builtin_files();
+// Throws ScenarioError for an unknown name.
+Scenario builtin_scenario(std::string_view name = kDefaultScenario);
 
 }  // namespace dmu
