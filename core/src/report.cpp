@@ -567,11 +567,13 @@ double head_inclination_degrees(const Actor& actor, const std::string& eye,
   const Eigen::Vector3d up_in_eye = frames[*link].linear().transpose() * Eigen::Vector3d::UnitZ();
   frame_poses(actor, q, frames);
   const Eigen::Vector3d up = frames[*link].linear() * up_in_eye;
-  const Eigen::Vector3d facing = root_pose(actor, q).linear().col(1);
-  const double forward = up.x() * facing.x() + up.y() * facing.y();
-  // atan2 of the sine and cosine stays accurate near 0°, where acos does not.
-  const double tilt = std::atan2(up.cross(Eigen::Vector3d::UnitZ()).norm(), up.z());
-  return (forward < 0.0 ? -tilt : tilt) * kDegrees;
+  // ISO 11226's head inclination is sagittal: the head's up axis in the plane of the actor's
+  // facing direction and the vertical, so a side bend alone does not count as inclination.
+  Eigen::Vector3d facing = root_pose(actor, q).linear().col(1);
+  facing.z() = 0.0;
+  if (facing.norm() == 0.0) return std::numeric_limits<double>::quiet_NaN();
+  facing.normalize();
+  return std::atan2(up.dot(facing), up.z()) * kDegrees;
 }
 
 std::string joint_zone(const Dof& dof, const ComfortRange& comfort, double v) {

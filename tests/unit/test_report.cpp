@@ -143,6 +143,15 @@ TEST(ComfortFigures, HeadInclinationAddsTrunkAndNeckFlexion) {
   EXPECT_EQ(f.inclination_class, IsoClass::NotAcceptable);
   EXPECT_EQ(f.neck_class, IsoClass::NotAcceptable);
   EXPECT_EQ(f.rula_neck, 5);  // extension, twisted
+
+  // A side bend alone is no inclination (ISO 11226's is sagittal), but its own class.
+  m.set("head_flexion", 0.0);
+  m.set("head_rotation", 0.0);
+  m.set("head_lateral", 15 * kDeg);
+  f = m.figures();
+  EXPECT_NEAR(f.head_inclination, 0.0, 1e-9);
+  EXPECT_EQ(f.lateral_class, IsoClass::NotAcceptable);
+  EXPECT_EQ(f.rula_neck, 2);  // upright (1) and side-bent (+1)
 }
 
 TEST(ComfortFigures, ZonesAgainstComfortAndLimits) {
