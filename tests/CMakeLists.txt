@@ -13,6 +13,7 @@ add_executable(dmu_unit_tests
   unit/test_report.cpp
   unit/test_trap.cpp
   unit/test_ik.cpp
+  unit/test_robot.cpp
   unit/test_visibility.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
@@ -30,6 +31,7 @@ target_include_directories(dmu_integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_
 target_compile_definitions(dmu_integration_tests PRIVATE
   DMU_BLACKBOARD_EXE="$<TARGET_FILE:dmu-blackboard>"
   DMU_AGENT_EXE="$<TARGET_FILE:dmu-agent>"
-  DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
+  DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
+  DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 add_dependencies(dmu_integration_tests dmu-blackboard dmu-agent)
 gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT 180)

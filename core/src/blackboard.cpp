@@ -247,6 +247,9 @@ void Blackboard::clamp(std::size_t actor, std::vector<double>& q, bool* clamped)
 StepReport Blackboard::step() {
   StepReport report;
   report.tick = tick_;
+  held_before_.resize(params_.aspect_guards.size());
+  for (std::size_t g = 0; g < params_.aspect_guards.size(); ++g)
+    held_before_[g] = q_[params_.aspect_guards[g].actor];
   // Sum in agent-id order (agents_ is sorted), never in arrival order: floating-point
   // addition is not associative, and lockstep runs must be bit-identical.
   for (std::size_t i = 0; i < agents_.size(); ++i) {
@@ -262,6 +265,21 @@ StepReport Blackboard::step() {
     answered_[i] = false;
   }
   for (std::size_t a = 0; a < q_.size(); ++a) clamp(a, q_[a], &report.clamped);
+  for (std::size_t g = 0; g < params_.aspect_guards.size(); ++g) {
+    const AspectGuard& guard = params_.aspect_guards[g];
+    const Actor& actor = model_.actors[guard.actor];
+    auto& q = q_[guard.actor];
+    const auto& before = held_before_[g];
+    bool moved = false;
+    for (auto d : guard.dofs) moved = moved || q[d] != before[d];
+    if (!moved) continue;
+    const int was = chain_aspect(actor, before, guard.dofs, guard.chain);
+    if (was == 0) continue;  // already singular (a start there): nothing to keep
+    if (chain_aspect(actor, q, guard.dofs, guard.chain) != was) {
+      for (auto d : guard.dofs) q[d] = before[d];
+      report.aspect_held.push_back(g);
+    }
+  }
   ++tick_;
   return report;
 }

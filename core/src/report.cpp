@@ -684,6 +684,13 @@ std::string report_json(const Scenario& scenario, const SessionResult& result,
     j.field("eye_distance_m", v->eye_distance);
     j.field("cone_length_m", v->cone_length);
     j.field("collision_length_m", v->collision_length);
+    if (task.reach) {
+      j.field("reached", v->reached);
+      j.field("reach_link", task.reach->link);
+      j.field("reach_position_error_m", v->reach_position_error);
+      j.field("reach_orientation_error_deg", v->reach_orientation_error * kDegrees);
+    }
+    j.field("success", v->success());
     j.end_object();
   } else {
     j.null();
@@ -700,49 +707,53 @@ std::string report_json(const Scenario& scenario, const SessionResult& result,
   j.end_object();
 
   j.key("comfort");
-  j.begin_object();
-  j.field("head_inclination_deg", comfort.head_inclination);
-  j.field("neck_flexion_deg", comfort.neck_flexion);
-  j.field("lateral_tilt_deg", comfort.lateral_tilt);
-  j.field("axial_rotation_deg", comfort.axial_rotation);
-  j.key("iso11226");
-  j.begin_object();
-  j.field("head_inclination", to_string(comfort.inclination_class));
-  j.field("neck_flexion", to_string(comfort.neck_class));
-  j.field("lateral_tilt", to_string(comfort.lateral_class));
-  j.end_object();
-  j.integer_field("rula_neck_score", comfort.rula_neck);
-  j.field("rula_twist_threshold_deg", kRulaTwistDegrees);
-  j.field("rula_side_bend_threshold_deg", kRulaSideBendDegrees);
-  j.key("joints");
-  j.begin_array();
-  for (const auto& jc : comfort.joints) {
-    const Dof& dof = actor.dofs[*actor.dof_index(jc.joint)];
-    const bool rotational = dof.kind == DofKind::Rotational;
-    const double unit = rotational ? kDegrees : 1.0;
-    const std::string suffix = rotational ? "_deg" : "_m";
+  if (!task.has_head()) {
+    j.null();  // no head joints (a robot's camera): nothing to classify
+  } else {
     j.begin_object();
-    j.field("joint", jc.joint);
-    j.field("value" + suffix, jc.value * unit);
-    j.key("comfort" + suffix);
-    j.begin_inline_array();
-    j.number(jc.comfort_lower * unit);
-    j.number(jc.comfort_upper * unit);
-    j.end_array();
-    j.key("maximum" + suffix);
-    if (dof.continuous) {
-      j.null();
-    } else {
+    j.field("head_inclination_deg", comfort.head_inclination);
+    j.field("neck_flexion_deg", comfort.neck_flexion);
+    j.field("lateral_tilt_deg", comfort.lateral_tilt);
+    j.field("axial_rotation_deg", comfort.axial_rotation);
+    j.key("iso11226");
+    j.begin_object();
+    j.field("head_inclination", to_string(comfort.inclination_class));
+    j.field("neck_flexion", to_string(comfort.neck_class));
+    j.field("lateral_tilt", to_string(comfort.lateral_class));
+    j.end_object();
+    j.integer_field("rula_neck_score", comfort.rula_neck);
+    j.field("rula_twist_threshold_deg", kRulaTwistDegrees);
+    j.field("rula_side_bend_threshold_deg", kRulaSideBendDegrees);
+    j.key("joints");
+    j.begin_array();
+    for (const auto& jc : comfort.joints) {
+      const Dof& dof = actor.dofs[*actor.dof_index(jc.joint)];
+      const bool rotational = dof.kind == DofKind::Rotational;
+      const double unit = rotational ? kDegrees : 1.0;
+      const std::string suffix = rotational ? "_deg" : "_m";
+      j.begin_object();
+      j.field("joint", jc.joint);
+      j.field("value" + suffix, jc.value * unit);
+      j.key("comfort" + suffix);
       j.begin_inline_array();
-      j.number(jc.lower * unit);
-      j.number(jc.upper * unit);
+      j.number(jc.comfort_lower * unit);
+      j.number(jc.comfort_upper * unit);
       j.end_array();
+      j.key("maximum" + suffix);
+      if (dof.continuous) {
+        j.null();
+      } else {
+        j.begin_inline_array();
+        j.number(jc.lower * unit);
+        j.number(jc.upper * unit);
+        j.end_array();
+      }
+      j.field("zone", jc.zone);
+      j.end_object();
     }
-    j.field("zone", jc.zone);
+    j.end_array();
     j.end_object();
   }
-  j.end_array();
-  j.end_object();
 
   j.key("cone_width");
   j.begin_object();
@@ -788,10 +799,13 @@ std::string report_html(const Scenario& scenario, const SessionResult& result,
   const Actor& actor = scenario.model.actors[ai];
   const auto& q = result.final_configuration[ai];
   const auto& verdict = result.visibility;
-  const std::string verdict_text = !verdict             ? "no verdict"
-                                   : verdict->visible() ? "target visible"
-                                                        : "target NOT visible";
-  const std::string verdict_class = !verdict ? "none" : verdict->visible() ? "ok" : "bad";
+  const std::string verdict_text =
+      !verdict     ? "no verdict"
+      : task.reach ? (verdict->success()   ? "target visible and reached"
+                      : verdict->visible() ? "target visible, NOT reached"
+                                           : "target NOT visible")
+                   : (verdict->visible() ? "target visible" : "target NOT visible");
+  const std::string verdict_class = !verdict ? "none" : verdict->success() ? "ok" : "bad";
   const auto target_index = scenario.model.target_index(task.target);
   const Target* target = target_index ? &scenario.model.targets[*target_index] : nullptr;
 
@@ -835,60 +849,70 @@ std::string report_html(const Scenario& scenario, const SessionResult& result,
          (task.max_distance ? "at most " + metres_text(*task.max_distance) : "no limit") +
          "</td></tr>\n";
     h += "<tr><td>blocked by</td>" + yes_no_cell(v.blockers.empty(), "nothing", blockers) +
-         "<td></td></tr>\n</table>\n";
+         "<td></td></tr>\n";
+    if (task.reach)
+      h += "<tr><td>" + html_escape(task.reach->link) + " at " + html_escape(task.reach->target) +
+           "</td>" + yes_no_cell(v.reached, "reached", "not reached") + "<td>" +
+           metres_text(v.reach_position_error) + " and " + degrees_text(v.reach_orientation_error) +
+           " off (tolerance " + metres_text(task.reach->tolerance) + ", " +
+           degrees_text(task.reach->orientation_tolerance) + ")</td></tr>\n";
+    h += "</table>\n";
   }
 
-  // Comfort per axis.
-  h += "<h2>Comfort of the final posture</h2>\n";
-  h += "<table>\n<tr><th>axis</th><th>value</th><th>comfort range</th><th>maximum</th>"
-       "<th>ISO 11226</th></tr>\n";
-  auto joint_ranges = [&](const std::string& joint, const std::string& iso_comfort) {
-    std::string comfort_text = iso_comfort, maximum_text = "—";
-    if (const auto* r = comfort_range(task, joint)) {
-      const Dof& dof = actor.dofs[*actor.dof_index(joint)];
-      comfort_text = dof_value_text(dof, r->lower) + " to " + dof_value_text(dof, r->upper);
+  // Comfort per axis, for an actor with head joints.
+  if (task.has_head()) {
+    h += "<h2>Comfort of the final posture</h2>\n";
+    h += "<table>\n<tr><th>axis</th><th>value</th><th>comfort range</th><th>maximum</th>"
+         "<th>ISO 11226</th></tr>\n";
+    auto joint_ranges = [&](const std::string& joint, const std::string& iso_comfort) {
+      std::string comfort_text = iso_comfort, maximum_text = "—";
+      if (const auto* r = comfort_range(task, joint)) {
+        const Dof& dof = actor.dofs[*actor.dof_index(joint)];
+        comfort_text = dof_value_text(dof, r->lower) + " to " + dof_value_text(dof, r->upper);
+      }
+      if (const auto d = joint.empty() ? std::nullopt : actor.dof_index(joint))
+        maximum_text = range_text(actor.dofs[*d], actor.dofs[*d].lower, actor.dofs[*d].upper);
+      return "<td>" + comfort_text + "</td><td>" + maximum_text + "</td>";
+    };
+    auto iso_cell = [](IsoClass c) {
+      return "<td class=\"" + css_class(c) + "\">" + std::string(to_string(c)) + "</td>";
+    };
+    auto axis_name = [](const std::string& role, const std::string& joint) {
+      return role + (joint.empty() ? " (no joint: 0)" : " (" + html_escape(joint) + ")");
+    };
+    h += "<tr><td>head inclination (against the vertical, + forward)</td><td>" +
+         with_unit(comfort.head_inclination, 1, "°") +
+         "</td><td>0° to 25°</td><td>85° (conditional " + "25–85°, by holding time)</td>" +
+         iso_cell(comfort.inclination_class) + "</tr>\n";
+    h += "<tr><td>" + axis_name("neck flexion", task.head.flexion) + "</td><td>" +
+         with_unit(comfort.neck_flexion, 1, "°") + "</td>" +
+         joint_ranges(task.head.flexion, "0° to 25°") + iso_cell(comfort.neck_class) + "</tr>\n";
+    h += "<tr><td>" + axis_name("lateral tilt", task.head.lateral) + "</td><td>" +
+         with_unit(comfort.lateral_tilt, 1, "°") + "</td>" +
+         joint_ranges(task.head.lateral, "−10° to 10°") + iso_cell(comfort.lateral_class) +
+         "</tr>\n";
+    h += "<tr><td>" + axis_name("axial rotation", task.head.rotation) + "</td><td>" +
+         with_unit(comfort.axial_rotation, 1, "°") + "</td>" +
+         joint_ranges(task.head.rotation, "—") + "<td>no class</td></tr>\n</table>\n";
+    const int rula = comfort.rula_neck;
+    h += "<p><b>RULA neck score: " + std::to_string(rula) + "</b> (1 best … 5 worst). Flexion " +
+         "0–10° scores 1, 10–20° 2, above 20° 3, extension 4; +1 when the neck is twisted " +
+         "(|axial rotation| &gt; " + fixed(kRulaTwistDegrees, 0) +
+         "°) or side-bent (|lateral tilt| " + "&gt; " + fixed(kRulaSideBendDegrees, 0) +
+         "°). McAtamney &amp; Corlett 1993; the 5° " + "thresholds are this report's.</p>\n";
+    if (!comfort.joints.empty()) {
+      h += "<table>\n<tr><th>joint</th><th>value</th><th>comfort range</th><th>maximum (URDF "
+           "limits)</th><th>zone</th></tr>\n";
+      for (const auto& jc : comfort.joints) {
+        const Dof& dof = actor.dofs[*actor.dof_index(jc.joint)];
+        h += "<tr><td>" + html_escape(jc.joint) + "</td><td>" + dof_value_text(dof, jc.value) +
+             "</td><td>" + dof_value_text(dof, jc.comfort_lower) + " to " +
+             dof_value_text(dof, jc.comfort_upper) + "</td><td>" +
+             range_text(dof, jc.lower, jc.upper) + "</td><td class=\"" + zone_class(jc.zone) +
+             "\">" + jc.zone + "</td></tr>\n";
+      }
+      h += "</table>\n";
     }
-    if (const auto d = joint.empty() ? std::nullopt : actor.dof_index(joint))
-      maximum_text = range_text(actor.dofs[*d], actor.dofs[*d].lower, actor.dofs[*d].upper);
-    return "<td>" + comfort_text + "</td><td>" + maximum_text + "</td>";
-  };
-  auto iso_cell = [](IsoClass c) {
-    return "<td class=\"" + css_class(c) + "\">" + std::string(to_string(c)) + "</td>";
-  };
-  auto axis_name = [](const std::string& role, const std::string& joint) {
-    return role + (joint.empty() ? " (no joint: 0)" : " (" + html_escape(joint) + ")");
-  };
-  h += "<tr><td>head inclination (against the vertical, + forward)</td><td>" +
-       with_unit(comfort.head_inclination, 1, "°") +
-       "</td><td>0° to 25°</td><td>85° (conditional " + "25–85°, by holding time)</td>" +
-       iso_cell(comfort.inclination_class) + "</tr>\n";
-  h += "<tr><td>" + axis_name("neck flexion", task.head.flexion) + "</td><td>" +
-       with_unit(comfort.neck_flexion, 1, "°") + "</td>" +
-       joint_ranges(task.head.flexion, "0° to 25°") + iso_cell(comfort.neck_class) + "</tr>\n";
-  h += "<tr><td>" + axis_name("lateral tilt", task.head.lateral) + "</td><td>" +
-       with_unit(comfort.lateral_tilt, 1, "°") + "</td>" +
-       joint_ranges(task.head.lateral, "−10° to 10°") + iso_cell(comfort.lateral_class) + "</tr>\n";
-  h += "<tr><td>" + axis_name("axial rotation", task.head.rotation) + "</td><td>" +
-       with_unit(comfort.axial_rotation, 1, "°") + "</td>" + joint_ranges(task.head.rotation, "—") +
-       "<td>no class</td></tr>\n</table>\n";
-  const int rula = comfort.rula_neck;
-  h += "<p><b>RULA neck score: " + std::to_string(rula) + "</b> (1 best … 5 worst). Flexion " +
-       "0–10° scores 1, 10–20° 2, above 20° 3, extension 4; +1 when the neck is twisted " +
-       "(|axial rotation| &gt; " + fixed(kRulaTwistDegrees, 0) +
-       "°) or side-bent (|lateral tilt| " + "&gt; " + fixed(kRulaSideBendDegrees, 0) +
-       "°). McAtamney &amp; Corlett 1993; the 5° " + "thresholds are this report's.</p>\n";
-  if (!comfort.joints.empty()) {
-    h += "<table>\n<tr><th>joint</th><th>value</th><th>comfort range</th><th>maximum (URDF "
-         "limits)</th><th>zone</th></tr>\n";
-    for (const auto& jc : comfort.joints) {
-      const Dof& dof = actor.dofs[*actor.dof_index(jc.joint)];
-      h += "<tr><td>" + html_escape(jc.joint) + "</td><td>" + dof_value_text(dof, jc.value) +
-           "</td><td>" + dof_value_text(dof, jc.comfort_lower) + " to " +
-           dof_value_text(dof, jc.comfort_upper) + "</td><td>" +
-           range_text(dof, jc.lower, jc.upper) + "</td><td class=\"" + zone_class(jc.zone) + "\">" +
-           jc.zone + "</td></tr>\n";
-    }
-    h += "</table>\n";
   }
 
   // The run.

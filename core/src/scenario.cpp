@@ -187,7 +187,7 @@ class Parser {
     if (const auto t = root["task"]) {
       only_keys(t,
                 {"kind", "actor", "target", "eye", "cone_min", "field_of_view", "max_distance",
-                 "head", "comfort"},
+                 "head", "comfort", "reach"},
                 "task");
       const auto kind = text(require(t, "kind", "task"), "task kind");
       if (kind != "visibility")
@@ -233,6 +233,40 @@ class Parser {
         // The defaults name the manikin's joints; an actor without them has no such role.
         for (auto* field : {&v.head.flexion, &v.head.lateral, &v.head.rotation})
           if (!has_dof(*field)) field->clear();
+      }
+      if (const auto r = t["reach"]) {
+        only_keys(
+            r,
+            {"link", "point", "target", "axis", "direction", "tolerance", "orientation_tolerance"},
+            "task reach");
+        ReachTask rt;
+        rt.target = v.target;
+        if (r["link"]) rt.link = text(r["link"], "task reach link");
+        if (!actor.kinematics->link_index(rt.link))
+          fail(r, "task actor '" + v.actor + "' has no link '" + rt.link + "'");
+        if (r["target"]) rt.target = text(r["target"], "task reach target");
+        if (!s.model.target_index(rt.target))
+          fail(r, "task reach names unknown target '" + rt.target + "'");
+        auto unit = [&](const YAML::Node& n, const char* what) {
+          const auto x = numbers(n, 3, what);
+          const double len = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+          if (!(len > 0)) fail(n, std::string("task reach ") + what + " must not be zero");
+          return std::array<double, 3>{x[0] / len, x[1] / len, x[2] / len};
+        };
+        if (r["point"]) {
+          const auto x = numbers(r["point"], 3, "task reach point");
+          rt.point = {x[0], x[1], x[2]};
+        }
+        if (r["axis"] || r["direction"]) {
+          if (!(r["axis"] && r["direction"])) fail(r, "task reach: axis and direction go together");
+          rt.axis = unit(r["axis"], "axis");
+          rt.direction = unit(r["direction"], "direction");
+        }
+        if (r["tolerance"]) rt.tolerance = positive(r["tolerance"], "task reach tolerance");
+        if (r["orientation_tolerance"])
+          rt.orientation_tolerance =
+              angle_ * positive(r["orientation_tolerance"], "task reach orientation_tolerance");
+        v.reach = rt;
       }
       if (const auto c = t["comfort"]) {
         if (!c.IsMap()) fail(c, "task comfort must map joint names to [lower, upper]");
@@ -491,7 +525,7 @@ class Parser {
   }
 
   void parse_actor(const YAML::Node& a, Scenario& s) const {
-    only_keys(a, {"name", "dofs", "start", "geometry", "urdf"}, "an actor");
+    only_keys(a, {"name", "dofs", "start", "geometry", "urdf", "keep_aspect"}, "an actor");
     Actor actor;
     actor.name = identifier(require(a, "name", "an actor"), "actor name");
     if (s.model.actor_index(actor.name)) fail(a, "two actors named '" + actor.name + "'");
@@ -555,6 +589,36 @@ class Parser {
       if (!g.IsSequence())
         fail(g, "geometry of actor '" + actor.name + "' must be a list of bodies");
       for (const auto& b : g) s.model.bodies.push_back(parse_body(b, actor.name, s.model));
+    }
+    if (const auto k = a["keep_aspect"]) {
+      only_keys(k, {"link", "point", "axis", "dofs"}, "keep_aspect");
+      if (!actor.kinematics) fail(k, "keep_aspect needs an actor with a urdf");
+      AspectGuard guard;
+      guard.actor = s.model.actors.size();
+      const std::string link = text(require(k, "link", "keep_aspect"), "keep_aspect link");
+      const auto li = actor.kinematics->link_index(link);
+      if (!li) fail(k["link"], "actor '" + actor.name + "' has no link '" + link + "'");
+      guard.chain.link = *li;
+      if (k["point"]) {
+        const auto x = numbers(k["point"], 3, "keep_aspect point");
+        guard.chain.point = Eigen::Vector3d(x[0], x[1], x[2]);
+      }
+      if (k["axis"]) {
+        const auto x = numbers(k["axis"], 3, "keep_aspect axis");
+        const Eigen::Vector3d axis(x[0], x[1], x[2]);
+        if (!(axis.norm() > 0)) fail(k["axis"], "keep_aspect axis must not be zero");
+        guard.chain.link_axis = axis.normalized();
+      }
+      const YAML::Node dofs = require(k, "dofs", "keep_aspect");
+      if (!dofs.IsSequence()) fail(dofs, "keep_aspect dofs must be a list of joints");
+      for (const auto& dn : dofs) {
+        const std::string name = text(dn, "keep_aspect dof");
+        const auto di = actor.dof_index(name);
+        if (!di || *di < actor.root_dof_count())
+          fail(dn, "keep_aspect: '" + name + "' is not a joint of actor '" + actor.name + "'");
+        guard.dofs.push_back(*di);
+      }
+      s.aspect_guards.push_back(std::move(guard));
     }
     s.model.actors.push_back(std::move(actor));
     s.start.push_back(std::move(q));

@@ -96,6 +96,7 @@ BlackboardParams params_for(const Scenario& s, const SessionOptions& o) {
   p.session_id = o.session_id;
   p.delta_pos = s.delta_pos;
   p.delta_or = s.delta_or;
+  p.aspect_guards = s.aspect_guards;
   return p;
 }
 
@@ -437,9 +438,10 @@ struct Session::Impl {
       const double beyond_reach =
           task.max_distance ? std::max(0.0, v.eye_distance - *task.max_distance) : 0.0;
       progress(v.cone_length + v.collision_length + (v.segment_free ? 0.0 : 1.0) +
-               std::max(0.0, v.gaze_angle - task.field_of_view) + beyond_reach);
+               std::max(0.0, v.gaze_angle - task.field_of_view) + beyond_reach +
+               v.reach_position_error + 0.1 * v.reach_orientation_error);
       record_view(v);
-      return v.visible();
+      return v.success();
     };
     auto reached = [&](double dist) {
       if (dist > sc.goal->tolerance) return false;
@@ -507,6 +509,20 @@ struct Session::Impl {
       if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
 
       const StepReport report = bb.step();
+      if (!report.aspect_held.empty()) {
+        ++result.aspect_held_ticks;
+        const auto n = result.aspect_held_ticks;
+        if (n <= 5 || n % 1000 == 0) {
+          const auto& guard = sc.aspect_guards[report.aspect_held.front()];
+          const std::string text =
+              "tick " + std::to_string(report.tick) + ": the joints of '" +
+              bb.model().actors[guard.actor].name +
+              "' held still: the summed update would have left the chain's aspect" +
+              (n > 1 ? " [" + std::to_string(n) + " ticks so far]" : "");
+          log("  " + text);
+          event(EventKind::ContributionRefused, "", text, static_cast<double>(n));
+        }
+      }
       // Its row is written once the next state is out, while the agents compute: the file
       // stays off the lockstep critical path.
       row_contributors = report.contributors;
@@ -638,8 +654,13 @@ struct Session::Impl {
           << "latency_p99_us: " << *result.latency_p99_us << "\n";
     if (result.goal_distance) out << "goal_distance: " << *result.goal_distance << "\n";
     if (result.visibility) {
-      out << "visible: " << (result.visibility->visible() ? "true" : "false") << "\n"
-          << "segment_free: " << (result.visibility->segment_free ? "true" : "false") << "\n"
+      out << "visible: " << (result.visibility->visible() ? "true" : "false") << "\n";
+      if (s.scenario_.visibility->reach)
+        out << "reached: " << (result.visibility->reached ? "true" : "false") << "\n"
+            << "reach_position_error: " << result.visibility->reach_position_error << "\n"
+            << "reach_orientation_error_deg: "
+            << result.visibility->reach_orientation_error * 180 / std::numbers::pi << "\n";
+      out << "segment_free: " << (result.visibility->segment_free ? "true" : "false") << "\n"
           << "cone_free: " << (result.visibility->cone_free ? "true" : "false") << "\n"
           << "in_view: " << (result.visibility->in_view ? "true" : "false") << "\n"
           << "within_reach: " << (result.visibility->within_reach ? "true" : "false") << "\n"
@@ -654,6 +675,8 @@ struct Session::Impl {
     if (result.collision_length)
       out << "collision_length: " << *result.collision_length << "\n"
           << "crossing_pairs: " << result.crossing_pairs << "\n";
+    if (!s.scenario_.aspect_guards.empty())
+      out << "aspect_held_ticks: " << result.aspect_held_ticks << "\n";
     out << "accepted_contributions: " << result.accepted << "\n"
         << "refused:\n";
     for (std::size_t r = 0; r < kRefusalCount; ++r)
@@ -708,6 +731,16 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
       os << " (working distance " << *task.max_distance << " m"
          << (v.within_reach ? ")" : ": too far)");
     os << "\n";
+    if (task.reach)
+      os << "reach:   " << task.reach->link << " " << (v.reached ? "at" : "NOT at") << " '"
+         << task.reach->target << "' (" << std::setprecision(1) << v.reach_position_error * 1000
+         << " mm, " << v.reach_orientation_error * 180 / std::numbers::pi << " deg; tolerance "
+         << task.reach->tolerance * 1000 << " mm, "
+         << task.reach->orientation_tolerance * 180 / std::numbers::pi << " deg)\n";
+    os << std::defaultfloat;
+  }
+  if (r.visibility && scenario.visibility->has_head()) {
+    const VisibilityTask& task = *scenario.visibility;
     const ComfortFigures c = comfort_figures(scenario.model, task, r.final_configuration);
     os << "comfort: head inclination " << std::setprecision(1) << c.head_inclination
        << " deg (ISO 11226 " << to_string(c.inclination_class) << "), neck flexion "

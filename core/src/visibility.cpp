@@ -142,11 +142,25 @@ VisibilityCheck::VisibilityCheck(const SceneModel& model, const VisibilityTask& 
       cone_min_(task.cone_min),
       field_of_view_(task.field_of_view),
       max_distance_(task.max_distance),
+      reach_(task.reach),
       collision_(model, actor_) {
   const Target& t = model.targets[*model.target_index(task.target)];
   target_ = Eigen::Vector3d(t.x, t.y, t.z);
   for (const auto& b : model.bodies)
     if (b.actor.empty()) bodies_.push_back(Named{b.name, CollisionModel(*b.mesh)});
+  if (reach_) {
+    reach_target_.link = *model.actors[actor_].kinematics->link_index(reach_->link);
+    reach_target_.point = Eigen::Vector3d(reach_->point[0], reach_->point[1], reach_->point[2]);
+    const Target& rt = model.targets[*model.target_index(reach_->target)];
+    reach_target_.position = Eigen::Vector3d(rt.x, rt.y, rt.z);
+    if (reach_->axis) {
+      reach_target_.link_axis =
+          Eigen::Vector3d((*reach_->axis)[0], (*reach_->axis)[1], (*reach_->axis)[2]).normalized();
+      reach_target_.direction =
+          Eigen::Vector3d(reach_->direction[0], reach_->direction[1], reach_->direction[2])
+              .normalized();
+    }
+  }
 }
 
 VisibilityVerdict VisibilityCheck::evaluate(const Configuration& q) const {
@@ -157,6 +171,12 @@ VisibilityVerdict VisibilityCheck::evaluate(const Configuration& q) const {
   const auto c = collision_.evaluate(q);
   v.collision_length = c.length;
   v.collision_free = !c.colliding();
+  if (reach_) {
+    const IkError e = ik_error(actors_[actor_], q[actor_], reach_target_);
+    v.reach_position_error = e.position;
+    v.reach_orientation_error = e.orientation;
+    v.reached = e.position <= reach_->tolerance && e.orientation <= reach_->orientation_tolerance;
+  }
   const Eigen::Vector3d u = target_ - eye;
   v.eye_distance = u.head<2>().norm();
   v.within_reach = !max_distance_ || v.eye_distance <= *max_distance_;

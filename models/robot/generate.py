@@ -3,16 +3,16 @@
 Robots UR5 on a mobile base, a camera on the wrist and a probe as the tool.
 
 Arm: the UR5's standard Denavit-Hartenberg parameters as Universal Robots publishes them
-("DH parameters for calculations of kinematics and dynamics", universal-robots.com, support
-article 45257): d1 = 0.089159, a2 = -0.425, a3 = -0.39225, d4 = 0.10915, d5 = 0.09465,
+("DH parameters for calculations of kinematics and dynamics", universal-robots.com support
+pages): d1 = 0.089159, a2 = -0.425, a3 = -0.39225, d4 = 0.10915, d5 = 0.09465,
 d6 = 0.0823 m; alpha = (pi/2, 0, 0, pi/2, -pi/2, 0). Joint i turns about z of DH frame i-1;
 the URDF puts DH's fixed part Tz(d) Tx(a) Rx(alpha) of joint i-1 in joint i's origin, so the
 link frames are the DH frames. Joint limits are +-180 deg (the real arm has +-360).
 
 Base: the actor's root (x, y, theta): a 0.60 x 0.50 x 0.40 m cart, the arm mounted on its top at
-0.45 m, near its front (+y, the forward axis as for the manikin). Wrist: `camera` on the flange,
-its y axis (the vision axis y_s, as the manikin's eye) along the flange's z axis; `tool` the tip
-of a 0.12 m probe along the same axis. Collision shapes: cylinders per link, a box for the cart.
+0.45 m, near its front (+y, the forward axis as for the manikin). Wrist: `tool` the tip of a
+0.12 m probe along the flange's z axis; `camera` beside the flange, its y axis (the vision axis
+y_s, as the manikin's eye) aimed at the probe's tip. Collision shapes: cylinders per link, a box for the cart.
 """
 import math
 
@@ -77,7 +77,11 @@ for i in range(6):
 # The flange (DH frame 6), the camera on its side and the probe along its z axis.
 joint("flange", "fixed", parent, "flange", fixed[0], fixed[1])
 link("flange")
-joint("camera_mount", "fixed", "flange", "camera", (0.0, 0.07, 0.02), (pi / 2, 0, 0))
+# The camera beside the flange, its y axis aimed at the probe's tip: what the tool touches is
+# in the middle of its view.
+camera_at = (0.0, 0.07, 0.02)
+camera_tilt = math.atan2(probe - camera_at[2], -camera_at[1])  # Rx takes y to (0, cos, sin)
+joint("camera_mount", "fixed", "flange", "camera", camera_at, (camera_tilt, 0, 0))
 link("camera", [('<box size="0.05 0.06 0.04"/>', (0, -0.01, 0), (0, 0, 0))])
 joint("probe", "fixed", "flange", "tool", (0, 0, probe))
 link("tool", [cyl(0.01, probe - 0.01, (0, 0, -(probe - 0.01) / 2 - 0.01))])

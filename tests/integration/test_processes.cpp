@@ -88,6 +88,27 @@ TEST_F(Processes, TheTrapVisibilityCheckSucceedsWithItsReport) {
   EXPECT_EQ(out.find("not alive"), std::string::npos) << out;
 }
 
+// The robot-to-wall task with its five agents as processes: the probe on the spot, the camera
+// seeing it, the arm in its aspect.
+TEST_F(Processes, TheRobotReachesTheWallSpotAsProcesses) {
+  std::vector<std::unique_ptr<Process>> agents;
+  for (auto [kind, id] : {std::pair{"attraction", "base"}, std::pair{"ik", "arm"},
+                          std::pair{"repulsion", "repulsion"}, std::pair{"visibility", "visual"},
+                          std::pair{"head", "cone"}})
+    agents.push_back(agent(kind, id));
+  auto bb = blackboard("run", {std::string(DMU_SCENARIOS_DIR) + "/robot-wall.yaml"});
+  const auto code = bb->wait_exit(60s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  const std::string out = bb->output();
+  EXPECT_NE(out.find("reach:   tool at 'spot'"), std::string::npos) << out;
+  EXPECT_NE(out.find("view:    target visible"), std::string::npos) << out;
+  EXPECT_EQ(out.find("not alive"), std::string::npos) << out;
+  const std::string summary = read_file(dir_ / "run" / "summary.yaml");
+  EXPECT_NE(summary.find("reached: true"), std::string::npos) << summary;
+  EXPECT_TRUE(fs::exists(dir_ / "run" / "report.html"));
+}
+
 // The built-in scenario: a planar mobile, an attraction agent and a drift agent in three processes.
 TEST_F(Processes, PlanarMobileReachesItsTarget) {
   auto a = agent("attraction", "attraction");

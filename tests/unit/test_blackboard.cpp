@@ -35,7 +35,7 @@ class BlackboardTest : public ::testing::Test {
  protected:
   Blackboard make(std::vector<AgentSpec> agents, double dpos = 0.1, double dor = 0.05) {
     Blackboard bb(planar_model(), {{0, 0, 0, 0}, {0.5}}, std::move(agents),
-                  BlackboardParams{"s1", dpos, dor, {}});
+                  BlackboardParams{"s1", dpos, dor, {}, {}});
     for (std::size_t i = 0; i < bb.agents().size(); ++i) bb.set_alive(i, true);
     return bb;
   }
@@ -259,7 +259,7 @@ TEST_F(BlackboardTest, RejectsInconsistentSetUp) {
   auto build = [](std::vector<AgentSpec> agents, Configuration q = {{0, 0, 0, 0}, {0.5}},
                   double dpos = 0.1) {
     Blackboard bb(planar_model(), std::move(q), std::move(agents),
-                  BlackboardParams{"s", dpos, 0.1, {}});
+                  BlackboardParams{"s", dpos, 0.1, {}, {}});
   };
   EXPECT_THROW(build({agent("a", 0)}), std::invalid_argument);
   EXPECT_THROW(build({agent("a", 1), agent("a", 2)}), std::invalid_argument);

@@ -37,7 +37,7 @@ agents:
 Contribution run(const Scenario& s, int ticks, Configuration* final_q = nullptr) {
   const auto d = describe(s, "s");
   auto agent = make_agent(d, 0);
-  Blackboard bb(s.model, s.start, s.agents, BlackboardParams{"s", s.delta_pos, s.delta_or, {}});
+  Blackboard bb(s.model, s.start, s.agents, BlackboardParams{"s", s.delta_pos, s.delta_or, {}, {}});
   bb.set_alive(0, true);
   Contribution last;
   for (int k = 0; k < ticks; ++k) {

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "dmu/core/ik.hpp"
 #include "dmu/core/model.hpp"
 
 namespace dmu {
@@ -55,11 +56,21 @@ struct Limits {
   std::size_t max_name_length = 128;
 };
 
+// A serial chain whose aspect (the sign of its Jacobian's determinant, ik.hpp) the database
+// keeps: a tick whose summed update would change it, or bring the chain to a singularity,
+// leaves the chain's joints where they were (the rest of the update applies).
+struct AspectGuard {
+  std::size_t actor = 0;
+  std::vector<std::size_t> dofs;  // the chain's joints, actor DOF indices
+  IkTarget chain;                 // link, point and (for a 6 x n Jacobian) axis; goal unused
+};
+
 struct BlackboardParams {
   std::string session_id;
   double delta_pos = 0.01;
   double delta_or = 0.01;
   Limits limits;
+  std::vector<AspectGuard> aspect_guards;
 };
 
 struct SubmitResult {
@@ -72,6 +83,7 @@ struct StepReport {
   std::uint64_t tick = 0;                 // the tick whose contributions were applied
   std::vector<std::size_t> contributors;  // agent indices, in id order
   bool clamped = false;                   // some DOF hit a limit
+  std::vector<std::size_t> aspect_held;   // guards (indices) whose chain kept its joints
 };
 
 class Blackboard {
@@ -133,8 +145,9 @@ class Blackboard {
   std::vector<std::string> origin_;
   std::vector<Pending> pending_;  // per agent; `answered_` says which hold this tick's answer
   std::vector<bool> answered_;
-  std::vector<bool> seen_;          // scratch for submit()
-  std::vector<std::size_t> index_;  // scratch for submit(): the DOF of each delta
+  std::vector<bool> seen_;                        // scratch for submit()
+  std::vector<std::size_t> index_;                // scratch for submit(): the DOF of each delta
+  std::vector<std::vector<double>> held_before_;  // scratch for step(): guarded actors' q
   BlackboardParams params_;
   std::uint64_t tick_ = 0;
   std::array<std::uint64_t, kRefusalCount> refusals_{};

@@ -1,6 +1,7 @@
 #pragma once
 // A scenario file (YAML) turned into a session set-up. See docs/scenario-format.md.
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -11,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dmu/core/blackboard.hpp"
 #include "dmu/core/model.hpp"
 
 namespace dmu {
@@ -51,6 +53,18 @@ struct ComfortRange {
 // moving the head), the eye is within max_distance of the target across the floor (a working
 // place, not a glimpse from the far end of the bay), and the actor collides with nothing (its
 // joints are within their limits by construction).
+// A point of a link (the tool tip) that must reach a target, optionally with one of the link's
+// axes along a direction (the robot's tool square to a wall).
+struct ReachTask {
+  std::string link = "tool";
+  std::array<double, 3> point{0, 0, 0};  // in the link frame
+  std::string target;
+  std::optional<std::array<double, 3>> axis;                      // unit, link frame
+  std::array<double, 3> direction{0, 0, 1};                       // unit, world
+  double tolerance = 0.01;                                        // metres
+  double orientation_tolerance = 3.0 * std::numbers::pi / 180.0;  // radians
+};
+
 struct VisibilityTask {
   std::string actor;
   std::string target;
@@ -60,6 +74,11 @@ struct VisibilityTask {
   std::optional<double> max_distance;                      // metres, horizontal eye → target
   HeadJoints head;
   std::vector<ComfortRange> comfort;  // for the comfort report; joints of the task's actor
+  std::optional<ReachTask> reach;     // also reach the target (a robot's tool)
+  // Whether the task names head joints whose comfort can be classified (a manikin's).
+  bool has_head() const {
+    return !head.flexion.empty() || !head.lateral.empty() || !head.rotation.empty();
+  }
 };
 
 struct Scenario {
@@ -73,6 +92,7 @@ struct Scenario {
   std::vector<AgentSpec> agents;
   std::optional<Goal> goal;
   std::optional<VisibilityTask> visibility;
+  std::vector<AspectGuard> aspect_guards;  // actors[].keep_aspect
   StopCriteria stop;
   Timing timing;
 };

@@ -57,6 +57,7 @@ struct SessionResult {
   std::vector<AgentReport> agents;
   std::array<std::uint64_t, kRefusalCount> refusals{};
   std::uint64_t accepted = 0;
+  std::uint64_t aspect_held_ticks = 0;  // ticks where a chain's joints were held (keep_aspect)
 };
 
 // Process exit code for a result: 0 target reached (or, without a goal, max ticks),

@@ -12,6 +12,7 @@
 
 #include "dmu/core/collision.hpp"
 #include "dmu/core/geometry.hpp"
+#include "dmu/core/ik.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/scene_collision.hpp"
 
@@ -54,9 +55,14 @@ struct VisibilityVerdict {
   double gaze_angle = 0.0;            // radians between y_s and eye → target
   double eye_distance = 0.0;          // metres, eye → target across the floor (x, y)
   std::vector<std::string> blockers;  // static bodies the segment or the cone crosses
+  // With a reach task: whether the link's point is at the target within the tolerances.
+  bool reached = true;
+  double reach_position_error = 0.0;     // metres
+  double reach_orientation_error = 0.0;  // radians
   bool visible() const {
     return segment_free && cone_free && collision_free && in_view && within_reach;
   }
+  bool success() const { return visible() && reached; }
 };
 
 // The success test of a visibility task, against each static body (so that a failure can say
@@ -78,6 +84,8 @@ class VisibilityCheck {
   double cone_min_;
   double field_of_view_;
   std::optional<double> max_distance_;
+  std::optional<ReachTask> reach_;
+  IkTarget reach_target_;
   std::vector<Named> bodies_;
   ActorCollision collision_;
 };
