@@ -47,7 +47,8 @@ int main(int argc, char** argv) {
       "stops on target reached, max ticks or stall. Without a scenario file it runs the\n"
       "built-in trap-visibility scenario (--builtin names another).\n\n"
       "Exit codes: 0 target reached, 1 error, 2 stall (local minimum), 3 max ticks without\n"
-      "reaching the goal, 4 no agent joined, 5 stopped by request."};
+      "reaching the goal, 4 no agent joined, 5 stopped by request, 6 goal reached but its\n"
+      "path collided (goal.collision_free_path)."};
   std::string scenario_file;
   int domain = -1;
   std::string transport = "udp";

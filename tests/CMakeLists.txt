@@ -14,6 +14,7 @@ add_executable(dmu_unit_tests
   unit/test_trap.cpp
   unit/test_ik.cpp
   unit/test_robot.cpp
+  unit/test_bottle.cpp
   unit/test_visibility.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)

@@ -56,26 +56,46 @@ void check_keys(const AgentSpec& spec, const YAML::Node& params,
 std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
                                                 const AgentSpec& spec) {
   const YAML::Node params = parse_params(spec);
-  check_keys(
-      spec, params,
-      {"target", "position_deadband", "heading_deadband", "standoff", "via", "via_tolerance"});
+  check_keys(spec, params,
+             {"target", "position_deadband", "heading_deadband", "standoff", "via", "via_tolerance",
+              "follow"});
   AttractionParams p;
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
   p.actor = *ai;
   const Actor& actor = d.model.actors[*ai];
   std::string target_name;
-  if (params["target"])
+  if (params["follow"]) {
+    if (params["target"] || params["via"])
+      throw AgentConfigError("agent '" + spec.id + "': follow replaces target and via");
+    const auto name = params["follow"].as<std::string>();
+    const auto fi = d.model.actor_index(name);
+    if (!fi || *fi == *ai)
+      throw AgentConfigError("agent '" + spec.id + "': follow names no other actor ('" + name +
+                             "')");
+    p.follow_actor = *fi;
+    const Actor& f = d.model.actors[*fi];
+    p.follow_x = f.dof_index("x");
+    p.follow_y = f.dof_index("y");
+    p.follow_z = f.dof_index("z");
+    if (!p.follow_x || !p.follow_y)
+      throw AgentConfigError("agent '" + spec.id + "': actor '" + name +
+                             "' has no x and y to follow");
+  } else if (params["target"]) {
     target_name = params["target"].as<std::string>();
-  else if (d.goal)
+  } else if (d.goal) {
     target_name = d.goal->target;
-  else
+  } else {
     throw AgentConfigError("agent '" + spec.id + "': no params.target and no goal to attract to");
-  const auto ti = d.model.target_index(target_name);
-  if (!ti) throw AgentConfigError("agent '" + spec.id + "': unknown target '" + target_name + "'");
-  p.target_x = d.model.targets[*ti].x;
-  p.target_y = d.model.targets[*ti].y;
-  p.target_z = d.model.targets[*ti].z;
+  }
+  if (!p.follow_actor) {
+    const auto ti = d.model.target_index(target_name);
+    if (!ti)
+      throw AgentConfigError("agent '" + spec.id + "': unknown target '" + target_name + "'");
+    p.target_x = d.model.targets[*ti].x;
+    p.target_y = d.model.targets[*ti].y;
+    p.target_z = d.model.targets[*ti].z;
+  }
   if (const auto via = params["via"]) {
     if (!via.IsSequence())
       throw AgentConfigError("agent '" + spec.id + "': via must be a list of target names");
@@ -256,7 +276,7 @@ std::unique_ptr<AgentAlgorithm> make_ik(const SessionDescription& d, const Agent
   const YAML::Node params = parse_params(spec);
   check_keys(spec, params,
              {"target", "link", "point", "axis", "direction", "tolerance", "orientation_tolerance",
-              "damping", "reach"});
+              "damping", "reach", "on", "on_point"});
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
   const Actor& actor = d.model.actors[*ai];
@@ -288,13 +308,24 @@ std::unique_ptr<AgentAlgorithm> make_ik(const SessionDescription& d, const Agent
     p.target.link_axis = axis.normalized();
     p.target.direction = direction.normalized();
   }
-  const std::string target_name = params["target"] ? params["target"].as<std::string>()
-                                  : d.goal         ? d.goal->target
-                                                   : std::string();
-  const auto ti = d.model.target_index(target_name);
-  if (!ti) throw AgentConfigError("agent '" + spec.id + "': no target ('" + target_name + "')");
-  const Target& t = d.model.targets[*ti];
-  p.target.position = Eigen::Vector3d(t.x, t.y, t.z);
+  if (params["on"]) {
+    if (params["target"])
+      throw AgentConfigError("agent '" + spec.id + "': give target or on, not both");
+    const auto name = params["on"].as<std::string>();
+    const auto oi = d.model.actor_index(name);
+    if (!oi || *oi == *ai)
+      throw AgentConfigError("agent '" + spec.id + "': on names no other actor ('" + name + "')");
+    p.on_actor = *oi;
+    if (params["on_point"]) p.on_point = vector3("on_point");
+  } else {
+    const std::string target_name = params["target"] ? params["target"].as<std::string>()
+                                    : d.goal         ? d.goal->target
+                                                     : std::string();
+    const auto ti = d.model.target_index(target_name);
+    if (!ti) throw AgentConfigError("agent '" + spec.id + "': no target ('" + target_name + "')");
+    const Target& t = d.model.targets[*ti];
+    p.target.position = Eigen::Vector3d(t.x, t.y, t.z);
+  }
   if (params["tolerance"]) {
     p.tolerance = param_number(spec, params["tolerance"], "tolerance");
     if (!(*p.tolerance > 0))
@@ -380,9 +411,16 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
     ++next_via_;
   }
   const bool via = next_via_ < p_.via.size();
+  double tx = p_.target_x, ty = p_.target_y, tz = p_.target_z;
+  if (p_.follow_actor) {
+    const auto& f = state.q.at(*p_.follow_actor);
+    tx = f[*p_.follow_x];
+    ty = f[*p_.follow_y];
+    tz = p_.follow_z ? f[*p_.follow_z] : 0.0;
+  }
   const Eigen::Vector3d u =
       via ? offset(p_.via[next_via_][0], p_.via[next_via_][1], p_.via[next_via_][2])
-          : offset(p_.target_x, p_.target_y, p_.target_z);
+          : offset(tx, ty, tz);
   const double ux = u.x(), uy = u.y(), uz = u.z();
   const double distance = u.norm();
   const double pos_band = p_.position_deadband.value_or(0.5 * state.delta_pos);
@@ -593,6 +631,8 @@ IkAgent::IkAgent(const SessionDescription& d, IkAgentParams p)
 void IkAgent::compute(const StateData& state, Contribution& out) {
   const Actor& actor = actors_[p_.actor];
   const auto& q = state.q.at(p_.actor);
+  if (p_.on_actor)
+    p_.target.position = root_pose(actors_[*p_.on_actor], state.q.at(*p_.on_actor)) * p_.on_point;
   const IkError e = ik_error(actor, q, p_.target);
   const int aspect = chain_aspect(actor, q, p_.dofs, p_.target);
   if (!aspect_) aspect_ = aspect;

@@ -290,7 +290,9 @@ class Parser {
     }
 
     if (const auto g = root["goal"]) {
-      only_keys(g, {"actor", "target", "tolerance"}, "goal");
+      only_keys(g, {"actor", "target", "tolerance", "collision_free_path"}, "goal");
+      if (g["collision_free_path"])
+        s.collision_free_path = flag(g["collision_free_path"], "goal collision_free_path");
       Goal goal;
       goal.actor = text(require(g, "actor", "goal"), "goal actor");
       goal.target = text(require(g, "target", "goal"), "goal target");
@@ -364,9 +366,10 @@ class Parser {
   // One body: a primitive or a mesh file, posed and checked. For an actor's body the pose is
   // in the actor's frame.
   Body parse_body(const YAML::Node& b, const std::string& actor, const SceneModel& model) const {
-    only_keys(
-        b, {"name", "box", "sphere", "cylinder", "capsule", "mesh", "pose", "allow_non_manifold"},
-        "a body");
+    only_keys(b,
+              {"name", "box", "sphere", "cylinder", "capsule", "mesh", "pose", "allow_non_manifold",
+               "may_touch"},
+              "a body");
     Body body;
     body.actor = actor;
     if (b["name"])
@@ -377,6 +380,10 @@ class Parser {
       if (other.name == body.name) fail(b, "two bodies named '" + body.name + "'");
     if (b["allow_non_manifold"])
       body.allow_non_manifold = flag(b["allow_non_manifold"], "allow_non_manifold");
+    if (const auto t = b["may_touch"]) {
+      if (!t.IsSequence()) fail(t, "may_touch must be a list of body or actor names");
+      for (const auto& n : t) body.may_touch.push_back(text(n, "may_touch name"));
+    }
     const std::string where = "body '" + body.name + "'";
     int shapes = 0;
     for (const char* k : {"box", "sphere", "cylinder", "capsule", "mesh"}) shapes += b[k] ? 1 : 0;

@@ -26,22 +26,47 @@ ActorCollision::ActorCollision(const SceneModel& model, std::size_t actor)
     : actors_(model.actors), actor_(actor) {
   assert(actor < model.actors.size());
   Mesh statics;
-  std::map<std::pair<std::size_t, std::size_t>, Mesh> by_frame;  // (actor, frame) -> mesh
+  std::vector<const Body*> static_bodies;
+  // (actor, frame) -> mesh and its bodies
+  std::map<std::pair<std::size_t, std::size_t>, std::pair<Mesh, std::vector<const Body*>>> by_frame;
   for (const auto& body : model.bodies) {
     if (body.actor.empty()) {
       append(statics, *body.mesh);
+      static_bodies.push_back(&body);
     } else if (const auto a = model.actor_index(body.actor)) {
-      append(by_frame[{*a, frame_of(model.actors[*a], body)}], *body.mesh);
+      auto& [mesh, names] = by_frame[{*a, frame_of(model.actors[*a], body)}];
+      append(mesh, *body.mesh);
+      names.push_back(&body);
     }
   }
-  for (auto& [key, mesh] : by_frame) {
-    if (key.first == actor)
-      parts_.push_back(Part{CollisionModel(std::move(mesh)), key.second});
-    else
-      obstacles_.push_back(Obstacle{CollisionModel(std::move(mesh)), key.first, key.second});
+  std::vector<std::vector<const Body*>> part_bodies, obstacle_bodies;  // during construction
+  for (auto& [key, entry] : by_frame) {
+    if (key.first == actor) {
+      parts_.push_back(Part{CollisionModel(std::move(entry.first)), key.second});
+      part_bodies.push_back(entry.second);
+    } else {
+      obstacles_.push_back(Obstacle{CollisionModel(std::move(entry.first)), key.first, key.second});
+      obstacle_bodies.push_back(entry.second);
+    }
   }
-  if (!statics.triangles.empty())
+  if (!statics.triangles.empty()) {
     obstacles_.push_back(Obstacle{CollisionModel(std::move(statics)), {}, 0});
+    obstacle_bodies.push_back(static_bodies);
+  }
+  // A part and an obstacle may touch when every body of one may touch every body of the other.
+  auto names = [](const Body* b, const Body* other) {
+    for (const auto& n : b->may_touch)
+      if (n == other->name || n == other->actor) return true;
+    return false;
+  };
+  allowed_.assign(parts_.size() * obstacles_.size(), 0);
+  for (std::size_t i = 0; i < obstacles_.size(); ++i)
+    for (std::size_t p = 0; p < parts_.size(); ++p) {
+      bool all = !part_bodies[p].empty() && !obstacle_bodies[i].empty();
+      for (const Body* a : part_bodies[p])
+        for (const Body* b : obstacle_bodies[i]) all = all && (names(a, b) || names(b, a));
+      allowed_[i * parts_.size() + p] = all;
+    }
   if (!parts_.empty()) {
     std::vector<double> neutral(actors_[actor].dofs.size(), 0.0);
     std::vector<Eigen::Isometry3d> frames;
@@ -78,7 +103,9 @@ CollisionResult ActorCollision::evaluate(const Configuration& q, bool want_segme
   frame_poses(actors_[actor_], q[actor_], frames);
   for (const auto& o : obstacles_) {
     const Eigen::Isometry3d opose = obstacle_pose(o, q);
+    const std::size_t i = static_cast<std::size_t>(&o - obstacles_.data());
     for (const auto& p : parts_) {
+      if (allowed(static_cast<std::size_t>(&p - parts_.data()), i)) continue;
       auto r = collision_length(p.model, frames[p.frame], o.model, opose, want_segments);
       total.length += r.length;
       total.crossing_pairs += r.crossing_pairs;
@@ -137,6 +164,8 @@ CollisionGradient ActorCollision::gradient(const Configuration& q,
   for (std::size_t i = 0; i < obstacles_.size(); ++i)
     for (std::size_t p = 0; p < parts_.size(); ++p) {
       auto& pairs = ws.pairs[i * parts_.size() + p];
+      pairs.clear();
+      if (allowed(p, i)) continue;
       find_candidate_pairs(parts_[p].model, frames[parts_[p].frame], obstacles_[i].model, opose[i],
                            bounds[p], pairs);
       g.candidate_pairs += pairs.size();

@@ -76,7 +76,7 @@ SessionDescription describe(const Scenario& scenario, const std::string& session
 int exit_code(const Scenario& scenario, const SessionResult& result) {
   switch (result.reason) {
     case StopReason::TargetReached:
-      return 0;
+      return result.path_collision_ticks > 0 ? 6 : 0;
     case StopReason::MaxTicks:
       return scenario.goal || scenario.visibility ? 3 : 0;
     case StopReason::Stall:
@@ -530,6 +530,17 @@ struct Session::Impl {
       result.ticks = bb.tick();
 
       const auto dist = distance();
+      if (sc.collision_free_path && goal_collision &&
+          goal_collision->evaluate(bb.configuration()).colliding()) {
+        if (result.path_collision_ticks++ == 0) {
+          result.first_path_collision = bb.tick();
+          const std::string text = "tick " + std::to_string(bb.tick()) + ": '" +
+                                   bb.model().actors[collision_actor].name +
+                                   "' collides: the path is no longer collision-free";
+          log("  " + text);
+          event(EventKind::ContributionRefused, "", text);
+        }
+      }
       if (visibility) {
         if (visible()) return finish(StopReason::TargetReached, started);
         if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
@@ -675,6 +686,8 @@ struct Session::Impl {
     if (result.collision_length)
       out << "collision_length: " << *result.collision_length << "\n"
           << "crossing_pairs: " << result.crossing_pairs << "\n";
+    if (s.scenario_.collision_free_path)
+      out << "path_collision_ticks: " << result.path_collision_ticks << "\n";
     if (!s.scenario_.aspect_guards.empty())
       out << "aspect_held_ticks: " << result.aspect_held_ticks << "\n";
     out << "accepted_contributions: " << result.accepted << "\n"
@@ -712,6 +725,13 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
     os << " (distance to '" << scenario.goal->target << "' " << std::setprecision(4)
        << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m)";
   os << "\n";
+  if (scenario.collision_free_path) {
+    if (r.path_collision_ticks == 0)
+      os << "path:    collision-free at every tick\n";
+    else
+      os << "path:    NOT collision-free: the goal actor collided at " << r.path_collision_ticks
+         << " ticks, first at tick " << *r.first_path_collision << "\n";
+  }
   if (r.visibility) {
     const auto& v = *r.visibility;
     os << "view:    " << (v.visible() ? "target visible" : "target NOT visible") << " (segment "

@@ -55,6 +55,7 @@ msg::SceneDescription to_msg(const SessionDescription& d) {
     bm.actor(b.actor);
     bm.link(b.link);
     bm.allow_non_manifold(b.allow_non_manifold);
+    bm.may_touch(b.may_touch);
     bm.vertex_count(static_cast<std::uint32_t>(b.mesh->vertices.size()));
     bm.triangle_count(static_cast<std::uint32_t>(b.mesh->triangles.size()));
     m.bodies().push_back(bm);
@@ -99,7 +100,7 @@ SessionDescription from_msg(const msg::SceneDescription& m) {
     d.goal = Goal{m.goal().actor(), m.goal().target(), m.goal().tolerance()};
   for (const auto& bm : m.bodies())
     d.model.bodies.push_back(
-        Body{bm.name(), bm.actor(), nullptr, bm.allow_non_manifold(), bm.link()});
+        Body{bm.name(), bm.actor(), nullptr, bm.allow_non_manifold(), bm.link(), bm.may_touch()});
   return d;
 }
 

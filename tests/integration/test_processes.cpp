@@ -109,6 +109,27 @@ TEST_F(Processes, TheRobotReachesTheWallSpotAsProcesses) {
   EXPECT_TRUE(fs::exists(dir_ / "run" / "report.html"));
 }
 
+// The oxygen bottle through the trap with its six agents as processes: in its cradle, the
+// path collision-free at every tick.
+TEST_F(Processes, TheBottleIsCarriedThroughTheTrapAsProcesses) {
+  std::vector<std::unique_ptr<Process>> agents;
+  for (auto [kind, id] :
+       {std::pair{"attraction", "carry"}, std::pair{"repulsion", "bottle-repulsion"},
+        std::pair{"attraction", "walk"}, std::pair{"ik", "left-hand"},
+        std::pair{"ik", "right-hand"}, std::pair{"repulsion", "manikin-repulsion"}})
+    agents.push_back(agent(kind, id));
+  auto bb = blackboard("run", {std::string(DMU_SCENARIOS_DIR) + "/bottle-trap.yaml"});
+  const auto code = bb->wait_exit(60s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  const std::string out = bb->output();
+  EXPECT_NE(out.find("result:  target reached"), std::string::npos) << out;
+  EXPECT_NE(out.find("path:    collision-free at every tick"), std::string::npos) << out;
+  EXPECT_EQ(out.find("not alive"), std::string::npos) << out;
+  const std::string summary = read_file(dir_ / "run" / "summary.yaml");
+  EXPECT_NE(summary.find("path_collision_ticks: 0"), std::string::npos) << summary;
+}
+
 // The built-in scenario: a planar mobile, an attraction agent and a drift agent in three processes.
 TEST_F(Processes, PlanarMobileReachesItsTarget) {
   auto a = agent("attraction", "attraction");

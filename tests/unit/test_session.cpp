@@ -192,3 +192,56 @@ TEST(Session, StallIsReportedAsLocalMinimum) {
 
 }  // namespace
 }  // namespace dmu
+
+namespace dmu {
+namespace {
+
+// goal.collision_free_path: a mobile pulled straight through a wall reaches its target, but the
+// run says the path collided (exit 6), and when nothing is in the way it does not.
+TEST(Session, ACollisionOnTheWayIsReportedWhenThePathMustBeFree) {
+  auto scenario = [](const std::string& wall) {
+    return parse_scenario(R"(name: through
+delta_pos: 0.02
+delta_or: 1
+stop: {max_ticks: 500}
+environment:
+)" + wall + R"(
+actors:
+  - name: box
+    dofs:
+      - {name: x, type: translational, lower: -5, upper: 5}
+      - {name: y, type: translational, lower: -5, upper: 5}
+    geometry:
+      - {name: box-body, box: {size: [0.2, 0.2, 0.2]}}
+targets:
+  - {name: far, position: [2, 0]}
+goal: {actor: box, target: far, tolerance: 0.03, collision_free_path: true}
+agents:
+  - {id: pull, kind: attraction, actor: box, dofs: [x, y]}
+)",
+                          "through.yaml");
+  };
+  for (const bool blocked : {true, false}) {
+    const Scenario s =
+        scenario(blocked ? "  - {name: wall, box: {size: [0.05, 2, 1]}, pose: {xyz: [1, 0, 0]}}"
+                         : "  - {name: wall, box: {size: [0.05, 2, 1]}, pose: {xyz: [1, 3, 0]}}");
+    InProcessBus bus;
+    InProcessBus::Server server(bus);
+    Session session(s, server, options(blocked ? "blocked" : "clear"));
+    AgentThread a(bus, "pull", "attraction");
+    std::atomic<bool> stop{false};
+    const SessionResult r = session.run(stop);
+    EXPECT_EQ(r.reason, StopReason::TargetReached);
+    if (blocked) {
+      EXPECT_GT(r.path_collision_ticks, 0u);
+      ASSERT_TRUE(r.first_path_collision);
+      EXPECT_EQ(exit_code(s, r), 6);
+    } else {
+      EXPECT_EQ(r.path_collision_ticks, 0u);
+      EXPECT_EQ(exit_code(s, r), 0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace dmu

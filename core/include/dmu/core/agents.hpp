@@ -47,7 +47,10 @@ struct AttractionParams {
   double target_x = 0.0, target_y = 0.0, target_z = 0.0;
   std::optional<double> position_deadband;  // metres; default Δpos / 2
   double standoff = 0.0;                    // metres: stop this far from the target
-  std::optional<double> heading_deadband;   // radians; default Δor / 2
+  // Follow another actor instead of a fixed target: its x, y (and z) DOFs at the state.
+  std::optional<std::size_t> follow_actor;
+  std::optional<std::size_t> follow_x, follow_y, follow_z;
+  std::optional<double> heading_deadband;  // radians; default Δor / 2
   // Intermediate targets (the paper's operator help), passed in order before the target:
   // each counts as passed once within via_tolerance (the stand-off is for the target only).
   std::vector<std::array<double, 3>> via;
@@ -161,6 +164,10 @@ struct IkAgentParams {
   // From the chain's first joint: beyond this the agent waits (default: the sum of the chain's
   // joint offsets, an upper bound of what it reaches).
   std::optional<double> reach;
+  // A goal carried by another actor (the hands on a part): its point `on_point`, in that
+  // actor's root frame, wherever the actor is at the state (then target.position is unused).
+  std::optional<std::size_t> on_actor;
+  Eigen::Vector3d on_point = Eigen::Vector3d::Zero();
   IkOptions options;
 };
 

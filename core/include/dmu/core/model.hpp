@@ -63,6 +63,9 @@ struct Body {
   std::shared_ptr<const Mesh> mesh;
   bool allow_non_manifold = false;
   std::string link = {};  // articulated actor: the link it hangs from (mesh in the link frame)
+  // Bodies (by name) or actors this body may intersect without it counting as a collision:
+  // the hands on a carried part. Either side naming the other is enough.
+  std::vector<std::string> may_touch = {};
 };
 
 struct SceneModel {

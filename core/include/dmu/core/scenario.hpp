@@ -91,6 +91,9 @@ struct Scenario {
   Configuration start;
   std::vector<AgentSpec> agents;
   std::optional<Goal> goal;
+  // goal.collision_free_path: the goal counts only if its actor collided at no tick on the way
+  // (checked by the blackboard every tick).
+  bool collision_free_path = false;
   std::optional<VisibilityTask> visibility;
   std::vector<AspectGuard> aspect_guards;  // actors[].keep_aspect
   StopCriteria stop;

@@ -61,6 +61,9 @@ class ActorCollision {
     std::optional<std::size_t> actor;  // empty: static, world frame
     std::size_t frame = 0;
   };
+  // Whether part p and obstacle i may touch (Body::may_touch): their pair is not evaluated.
+  bool allowed(std::size_t p, std::size_t i) const { return allowed_[i * parts_.size() + p]; }
+  std::vector<char> allowed_;  // obstacles x parts
   Eigen::Isometry3d obstacle_pose(const Obstacle& o, const Configuration& q) const;
   // Largest distance of a point of the actor from its root origin, at q.
   double reach(const std::vector<Eigen::Isometry3d>& frames) const;

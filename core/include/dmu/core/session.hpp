@@ -58,10 +58,14 @@ struct SessionResult {
   std::array<std::uint64_t, kRefusalCount> refusals{};
   std::uint64_t accepted = 0;
   std::uint64_t aspect_held_ticks = 0;  // ticks where a chain's joints were held (keep_aspect)
+  // With goal.collision_free_path: the ticks at which the goal actor collided, and the first.
+  std::uint64_t path_collision_ticks = 0;
+  std::optional<std::uint64_t> first_path_collision;
 };
 
 // Process exit code for a result: 0 target reached (or, without a goal, max ticks),
-// 2 stall (local minimum), 3 max ticks without reaching the goal, 4 no agent, 5 stopped.
+// 2 stall (local minimum), 3 max ticks without reaching the goal, 4 no agent, 5 stopped,
+// 6 target reached but the path collided (goal.collision_free_path).
 int exit_code(const Scenario& scenario, const SessionResult& result);
 
 class Session {

@@ -1,0 +1,63 @@
+# The paper's mounting task (§II.E, Fig. 7): the manikin carries an oxygen bottle from the
+# cabin, through a trap in the cockpit floor, down into its cradle below. The bottle is a 6-DOF
+# part; the manikin (27 DOF) keeps both hands on it through an inverse-kinematics agent per arm
+# (the trunk bends with them) and follows it; the operator's help of the paper (driving the
+# bottle toward the middle of the trap) is an intermediate target of the bottle's attraction.
+name: bottle-trap
+mode: lockstep
+angle_unit: deg
+delta_pos: 0.01
+delta_or: 1
+stop: {max_ticks: 4000, stall_ticks: 300, stall_epsilon: 0.0005}
+environment:
+  # The cockpit floor around the trap (x -0.3..0.3, y 0.6..1.1), 3 cm thick.
+  - {name: floor-left, box: {size: [1.2, 3.0, 0.03]}, pose: {xyz: [-0.9, 0.5, -0.015]}}
+  - {name: floor-right, box: {size: [1.2, 3.0, 0.03]}, pose: {xyz: [0.9, 0.5, -0.015]}}
+  - {name: floor-aft, box: {size: [0.6, 1.6, 0.03]}, pose: {xyz: [0, -0.2, -0.015]}}
+  - {name: floor-fwd, box: {size: [0.6, 0.9, 0.03]}, pose: {xyz: [0, 1.55, -0.015]}}
+  # The bay below: its floor, and the bottle's cradle.
+  - {name: bay-floor, box: {size: [3.0, 3.0, 0.05]}, pose: {xyz: [0, 0.5, -0.925]}}
+  - {name: cradle, box: {size: [0.30, 0.30, 0.50]}, pose: {xyz: [0, 0.85, -0.65]}}
+actors:
+  - name: manikin
+    urdf: ../models/manikin/manikin.urdf
+    dofs:
+      - {name: x, type: translational, lower: -1.5, upper: 1.5}
+      - {name: y, type: translational, lower: -1.5, upper: 2.0}
+      - {name: theta, type: rotational, continuous: true}
+    # Holding the bottle in front of the chest.
+    start: {x: 0, y: -0.4, theta: 0, left_shoulder_flexion: 40, right_shoulder_flexion: 40,
+            left_elbow: 60, right_elbow: 60}
+  - name: bottle
+    dofs:
+      - {name: x, type: translational, lower: -1.5, upper: 1.5}
+      - {name: y, type: translational, lower: -1.5, upper: 2.0}
+      - {name: z, type: translational, lower: -0.8, upper: 1.5}
+      - {name: roll, type: rotational, lower: -30, upper: 30}
+      - {name: pitch, type: rotational, lower: -30, upper: 30}
+      - {name: yaw, type: rotational, lower: -30, upper: 30}
+    start: {x: 0, y: 0.0, z: 0.80}
+    geometry:
+      # Held: the hands may touch it (a grasp is a contact, not a collision).
+      - {name: bottle-body, cylinder: {radius: 0.09, length: 1.0, segments: 24},
+         may_touch: [manikin.left_hand, manikin.right_hand]}
+targets:
+  - {name: above-trap, position: [0, 0.85, 0.80]}
+  - {name: seat, position: [0, 0.85, 0.10]}
+goal: {actor: bottle, target: seat, tolerance: 0.03, collision_free_path: true}
+agents:
+  - {id: carry, kind: attraction, actor: bottle, dofs: [x, y, z], rate: 3,
+     params: {target: seat, via: [above-trap]}}
+  - {id: bottle-repulsion, kind: repulsion, actor: bottle, dofs: [x, y, z, roll, pitch, yaw]}
+  - {id: walk, kind: attraction, actor: manikin, dofs: [x, y, theta],
+     params: {follow: bottle, standoff: 0.40}}
+  # The hands on the bottle's neck, just outside its surface.
+  - {id: left-hand, kind: ik, actor: manikin,
+     dofs: [lumbar_flexion, left_shoulder_flexion, left_shoulder_abduction, left_shoulder_rotation,
+            left_elbow],
+     params: {on: bottle, on_point: [-0.115, 0, 0.45], link: left_palm, tolerance: 0.01}}
+  - {id: right-hand, kind: ik, actor: manikin,
+     dofs: [lumbar_flexion, right_shoulder_flexion, right_shoulder_abduction,
+            right_shoulder_rotation, right_elbow],
+     params: {on: bottle, on_point: [0.115, 0, 0.45], link: right_palm, tolerance: 0.01}}
+  - {id: manikin-repulsion, kind: repulsion, actor: manikin, dofs: [x, y, theta, lumbar_flexion]}
