@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <functional>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -325,23 +324,40 @@ struct ReferenceLine {
   std::string label;
 };
 
-using SampleValue = std::function<std::optional<double>(const ViewSample&)>;
-
 constexpr int kPlotWidth = 720, kPlotHeight = 230;
+constexpr const char* kBlue = "#1f5fa8";
 
-// A line over ticks of one figure of the samples, with horizontal reference lines. At most two
-// points per pixel column (the column's minimum and maximum, in the order they occur), so a
-// run of 100k ticks draws as fast as one of 600 and its peaks stay visible. Non-finite values
-// are left out.
-std::string line_plot(const std::string& title, const std::string& unit,
-                      const std::vector<ViewSample>& samples, const SampleValue& value,
-                      const std::vector<ReferenceLine>& references, const std::string& colour) {
+// One figure over the ticks of a run: the ticks where it has a finite value, and the ticks the
+// whole run spans (every plot spans the whole run, so that they line up one above the other).
+struct TickSeries {
   std::vector<std::pair<double, double>> points;  // tick, value
-  points.reserve(samples.size());
-  for (const auto& s : samples)
-    if (const auto v = value(s); v && std::isfinite(*v))
-      points.emplace_back(static_cast<double>(s.tick), *v);
+  double t0 = 0.0, t1 = 0.0;
+};
 
+// The series of value(sample) (a std::optional<double>) over samples of any kind with a tick.
+template <class Sample, class Value>
+TickSeries tick_series(const std::vector<Sample>& samples, Value value) {
+  TickSeries series;
+  series.points.reserve(samples.size());
+  for (const auto& s : samples)
+    if (const std::optional<double> v = value(s); v && std::isfinite(*v))
+      series.points.emplace_back(static_cast<double>(s.tick), *v);
+  if (!samples.empty()) {
+    series.t0 = series.t1 = static_cast<double>(samples.front().tick);
+    for (const auto& s : samples) {
+      series.t0 = std::min(series.t0, static_cast<double>(s.tick));
+      series.t1 = std::max(series.t1, static_cast<double>(s.tick));
+    }
+  }
+  return series;
+}
+
+// A line over ticks of one figure, with horizontal reference lines. At most two points per
+// pixel column (the column's minimum and maximum, in the order they occur), so a run of 100k
+// ticks draws as fast as one of 600 and its peaks stay visible. Non-finite values are left out.
+std::string line_plot(const std::string& title, const std::string& unit, const TickSeries& series,
+                      const std::vector<ReferenceLine>& references, const std::string& colour) {
+  const auto& points = series.points;
   std::string svg = svg_open(kPlotWidth, kPlotHeight, title);
   svg += "<text class=\"plot-title\" x=\"64\" y=\"16\">" + html_escape(title) + "</text>";
   if (points.empty()) {
@@ -349,12 +365,8 @@ std::string line_plot(const std::string& title, const std::string& unit,
     return svg;
   }
 
-  // Every plot spans the whole run, so that they line up one above the other.
-  double t0 = static_cast<double>(samples.front().tick), t1 = t0;
-  for (const auto& s : samples) {
-    t0 = std::min(t0, static_cast<double>(s.tick));
-    t1 = std::max(t1, static_cast<double>(s.tick));
-  }
+  const double t0 = series.t0;
+  double t1 = series.t1;
   double lo = 0.0, hi = 0.0;  // every figure here is a length, a width or an angle: from 0
   for (const auto& [t, v] : points) lo = std::min(lo, v), hi = std::max(hi, v);
   for (const auto& r : references)
@@ -408,19 +420,36 @@ std::string line_plot(const std::string& title, const std::string& unit,
   return svg + "</svg>\n";
 }
 
-// The actor's root x, y over the run, seen from above at equal scale, with the target's floor
-// projection.
-std::string top_view(const std::vector<ViewSample>& samples, const Target* target) {
-  constexpr int kWidth = 560, kHeight = 440;
-  std::string svg = svg_open(kWidth, kHeight, "Trajectory seen from above");
-  svg += "<text class=\"plot-title\" x=\"64\" y=\"16\">Trajectory seen from above</text>";
+// A path in a plane: (horizontal, vertical) of the samples, a stride keeping it under ~2000
+// points (the last one always drawn), non-finite points left out. a(sample) and b(sample) are
+// the two coordinates.
+template <class Sample, class A, class B>
+std::vector<std::pair<double, double>> plane_path(const std::vector<Sample>& samples, A a, B b) {
   std::vector<std::pair<double, double>> points;
-  // A stride keeps the path under ~2000 points; the last one is always drawn.
   const std::size_t stride = std::max<std::size_t>(1, samples.size() / 2000);
-  for (std::size_t i = 0; i < samples.size(); ++i)
-    if ((i % stride == 0 || i + 1 == samples.size()) && std::isfinite(samples[i].x) &&
-        std::isfinite(samples[i].y))
-      points.emplace_back(samples[i].x, samples[i].y);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (i % stride != 0 && i + 1 != samples.size()) continue;
+    const double u = a(samples[i]), v = b(samples[i]);
+    if (std::isfinite(u) && std::isfinite(v)) points.emplace_back(u, v);
+  }
+  return points;
+}
+
+// A named point in a plane view: the target, in the view's two coordinates.
+struct PlaneMark {
+  double u = 0.0, v = 0.0;
+  std::string name;
+};
+
+// A path in a plane at equal scale on both axes (so that a detour looks like one), with its
+// start and end and the target marked.
+std::string plane_view(const std::string& title, const std::string& u_title,
+                       const std::string& v_title,
+                       const std::vector<std::pair<double, double>>& points,
+                       const std::optional<PlaneMark>& target) {
+  constexpr int kWidth = 560, kHeight = 440;
+  std::string svg = svg_open(kWidth, kHeight, title);
+  svg += "<text class=\"plot-title\" x=\"64\" y=\"16\">" + html_escape(title) + "</text>";
   if (points.empty() && !target) {
     svg += "<text x=\"280\" y=\"220\" text-anchor=\"middle\">no positions reported</text></svg>\n";
     return svg;
@@ -431,7 +460,7 @@ std::string top_view(const std::vector<ViewSample>& samples, const Target* targe
     x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
   };
   for (const auto& [x, y] : points) include(x, y);
-  if (target) include(target->x, target->y);
+  if (target) include(target->u, target->v);
   const double pad = std::max(0.2, 0.1 * std::max(x1 - x0, y1 - y0));
   x0 -= pad, x1 += pad, y0 -= pad, y1 += pad;
   // Equal scale on both axes: a square frame over the wider range, centred on the data.
@@ -440,7 +469,7 @@ std::string top_view(const std::vector<ViewSample>& samples, const Target* targe
   const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
   const PlotFrame g{cx - span / 2, cx + span / 2, cy - span / 2, cy + span / 2, 64, 28, side, side};
   const double step = nice_step(span, 6);
-  svg += axes(g, step, step, "x (m)", "y (m)");
+  svg += axes(g, step, step, u_title, v_title);
 
   std::string line;
   for (const auto& [x, y] : points) line += px_text(g.px(x)) + "," + px_text(g.py(y)) + " ";
@@ -456,7 +485,7 @@ std::string top_view(const std::vector<ViewSample>& samples, const Target* targe
            "\" r=\"4\" fill=\"#1f5fa8\"><title>end</title></circle>";
   }
   if (target) {
-    const double tx = g.px(target->x), ty = g.py(target->y);
+    const double tx = g.px(target->u), ty = g.py(target->v);
     svg += "<path d=\"M" + px_text(tx - 6) + " " + px_text(ty - 6) + "L" + px_text(tx + 6) + " " +
            px_text(ty + 6) + "M" + px_text(tx - 6) + " " + px_text(ty + 6) + "L" + px_text(tx + 6) +
            " " + px_text(ty - 6) + "\" stroke=\"#c62828\" stroke-width=\"2.5\"/>";
@@ -500,6 +529,26 @@ std::string dof_value_text(const Dof& dof, double v) {
 std::string range_text(const Dof& dof, double lower, double upper) {
   if (dof.continuous) return "none (continuous)";
   return dof_value_text(dof, lower) + " to " + dof_value_text(dof, upper);
+}
+
+// --- report.json ------------------------------------------------------------------------
+
+// A DOF's value in the files' units (degrees for a rotation, metres otherwise) and the key
+// suffix naming that unit.
+double dof_file_value(const Dof& dof, double v) {
+  return dof.kind == DofKind::Rotational ? v * kDegrees : v;
+}
+std::string dof_unit_suffix(const Dof& dof) {
+  return dof.kind == DofKind::Rotational ? "_deg" : "_m";
+}
+
+// An actor's DOFs by name, the unit in the key: x_m, theta_deg, head_flexion_deg.
+void configuration_json(JsonWriter& j, const Actor& actor, const std::vector<double>& q) {
+  j.begin_object();
+  for (std::size_t d = 0; d < actor.dofs.size(); ++d)
+    j.field(actor.dofs[d].name + dof_unit_suffix(actor.dofs[d]),
+            dof_file_value(actor.dofs[d], q[d]));
+  j.end_object();
 }
 
 }  // namespace
@@ -696,15 +745,8 @@ std::string report_json(const Scenario& scenario, const SessionResult& result,
     j.null();
   }
 
-  // The task actor's DOFs by name, the unit in the key: x_m, theta_deg, head_flexion_deg.
   j.key("final_configuration");
-  j.begin_object();
-  const auto& q = result.final_configuration[ai];
-  for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
-    const bool rotational = actor.dofs[d].kind == DofKind::Rotational;
-    j.field(actor.dofs[d].name + (rotational ? "_deg" : "_m"), rotational ? q[d] * kDegrees : q[d]);
-  }
-  j.end_object();
+  configuration_json(j, actor, result.final_configuration[ai]);
 
   j.key("comfort");
   if (!task.has_head()) {
@@ -791,6 +833,16 @@ svg .reference{stroke:#c62828;stroke-width:1.2;stroke-dasharray:6 4}
 svg .reference-label{fill:#c62828}svg .plot-title{font-size:13px;font-weight:600}
 )";
 
+// From <!DOCTYPE html> to <body>: the page's title and its one inline style sheet.
+std::string page_head(const std::string& scenario_name, const std::string& verdict_text) {
+  std::string h;
+  h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
+  h += "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
+  h += "<title>" + html_escape(scenario_name) + ": " + html_escape(verdict_text) + "</title>\n";
+  h += "<style>" + std::string(kStyle) + "</style>\n</head>\n<body>\n";
+  return h;
+}
+
 std::string report_html(const Scenario& scenario, const SessionResult& result,
                         const std::vector<ViewSample>& samples, const ComfortFigures& comfort,
                         const RunFigures& run) {
@@ -809,11 +861,7 @@ std::string report_html(const Scenario& scenario, const SessionResult& result,
   const auto target_index = scenario.model.target_index(task.target);
   const Target* target = target_index ? &scenario.model.targets[*target_index] : nullptr;
 
-  std::string h;
-  h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
-  h += "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
-  h += "<title>" + html_escape(scenario.name) + ": " + verdict_text + "</title>\n";
-  h += "<style>" + std::string(kStyle) + "</style>\n</head>\n<body>\n";
+  std::string h = page_head(scenario.name, verdict_text);
   h += "<h1>Visibility check: " + html_escape(scenario.name) + " <span class=\"verdict " +
        verdict_class + "\">" + verdict_text + "</span></h1>\n";
   h += "<p>Actor <b>" + html_escape(task.actor) + "</b>, target <b>" + html_escape(task.target) +
@@ -927,26 +975,35 @@ std::string report_html(const Scenario& scenario, const SessionResult& result,
   if (samples.size() > static_cast<std::size_t>(kPlotWidth))
     h += "; each plot draws the lowest and highest value per pixel column";
   h += ".</p>\n";
-  const std::string blue = "#1f5fa8";
   h += line_plot(
-      "Collision-line length of " + task.actor + " against the scene", "length (m)", samples,
-      [](const ViewSample& s) { return std::optional(s.collision_length); }, {}, blue);
+      "Collision-line length of " + task.actor + " against the scene", "length (m)",
+      tick_series(samples, [](const ViewSample& s) { return std::optional(s.collision_length); }),
+      {}, kBlue);
   h += line_plot(
-      "Collision-line length of the minimum view cone", "length (m)", samples,
-      [](const ViewSample& s) { return std::optional(s.cone_length); }, {}, blue);
+      "Collision-line length of the minimum view cone", "length (m)",
+      tick_series(samples, [](const ViewSample& s) { return std::optional(s.cone_length); }), {},
+      kBlue);
+  h += line_plot("Cone width ε_c", "radius (m)",
+                 tick_series(samples, [](const ViewSample& s) { return s.cone_radius; }),
+                 {{task.cone_min, "minimum"}}, kBlue);
   h += line_plot(
-      "Cone width ε_c", "radius (m)", samples, [](const ViewSample& s) { return s.cone_radius; },
-      {{task.cone_min, "minimum"}}, blue);
-  h += line_plot(
-      "Gaze angle between y_s and eye → target", "angle (°)", samples,
-      [](const ViewSample& s) { return std::optional(s.gaze_angle * kDegrees); },
-      {{task.field_of_view * kDegrees, "field of view"}}, blue);
+      "Gaze angle between y_s and eye → target", "angle (°)",
+      tick_series(samples,
+                  [](const ViewSample& s) { return std::optional(s.gaze_angle * kDegrees); }),
+      {{task.field_of_view * kDegrees, "field of view"}}, kBlue);
   std::vector<ReferenceLine> reach;
   if (task.max_distance) reach.push_back({*task.max_distance, "max distance"});
   h += line_plot(
-      "Eye distance to the target across the floor", "distance (m)", samples,
-      [](const ViewSample& s) { return std::optional(s.eye_distance); }, reach, blue);
-  h += top_view(samples, target);
+      "Eye distance to the target across the floor", "distance (m)",
+      tick_series(samples, [](const ViewSample& s) { return std::optional(s.eye_distance); }),
+      reach, kBlue);
+  std::optional<PlaneMark> target_mark;
+  if (target) target_mark = PlaneMark{target->x, target->y, target->name};
+  h += plane_view("Trajectory seen from above", "x (m)", "y (m)",
+                  plane_path(
+                      samples, [](const ViewSample& s) { return s.x; },
+                      [](const ViewSample& s) { return s.y; }),
+                  target_mark);
 
   // The final configuration, folded: an articulated actor has many joints.
   h += "<details><summary>Final configuration of " + html_escape(task.actor) +
@@ -981,6 +1038,358 @@ void write_visibility_report(const std::filesystem::path& dir, const Scenario& s
   write_file(dir / "view.csv", view_csv(samples));
   write_file(dir / "report.json", report_json(scenario, result, samples, comfort, run));
   write_file(dir / "report.html", report_html(scenario, result, samples, comfort, run));
+}
+
+// --- the goal report --------------------------------------------------------------------
+
+namespace {
+
+// Where a DOF's final value lies against its limits. The blackboard clamps to a limit exactly,
+// so "at" a limit (within kAtLimit) is where a joint ends that wanted to go further, and
+// "beyond" can only come from a start or a model that disagrees with the limits. A value that
+// is no number is beyond any limit, continuous or not.
+enum class LimitState { Within, AtLimit, Beyond, Free };
+
+LimitState limit_state(const Dof& dof, double v) {
+  if (!std::isfinite(v)) return LimitState::Beyond;
+  if (dof.continuous) return LimitState::Free;
+  if (v < dof.lower || v > dof.upper) return LimitState::Beyond;
+  if (v <= dof.lower + kAtLimit || v >= dof.upper - kAtLimit) return LimitState::AtLimit;
+  return LimitState::Within;
+}
+
+struct DofRef {
+  std::size_t actor = 0, dof = 0;
+};
+
+// The figures both report.json and report.html give, worked out once.
+struct GoalFigures {
+  const Goal* goal = nullptr;
+  const Actor* actor = nullptr;    // the goal's
+  const Target* target = nullptr;  // null when the model has no such target
+  bool reached = false;
+  bool path_checked = false, path_collision_free = false;
+  bool final_colliding = false;
+  std::vector<DofRef> beyond_limits, at_limit;
+  std::optional<double> distance_start, distance_min, collision_max;
+};
+
+GoalFigures goal_figures(const Scenario& scenario, const SessionResult& result,
+                         const std::vector<GoalSample>& samples) {
+  GoalFigures f;
+  f.goal = &*scenario.goal;
+  f.actor = &scenario.model.actors[*scenario.model.actor_index(f.goal->actor)];
+  if (const auto t = scenario.model.target_index(f.goal->target))
+    f.target = &scenario.model.targets[*t];
+  f.reached = result.reason == StopReason::TargetReached;
+  f.path_checked = scenario.collision_free_path;
+  f.path_collision_free = result.path_collision_ticks == 0;
+  f.final_colliding =
+      result.collision_length && (*result.collision_length > 0.0 || result.crossing_pairs > 0);
+  for (std::size_t a = 0; a < scenario.model.actors.size(); ++a) {
+    const Actor& actor = scenario.model.actors[a];
+    for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
+      const LimitState state = limit_state(actor.dofs[d], result.final_configuration[a][d]);
+      if (state == LimitState::Beyond) f.beyond_limits.push_back({a, d});
+      if (state == LimitState::AtLimit) f.at_limit.push_back({a, d});
+    }
+  }
+  for (const auto& s : samples) {
+    if (!f.distance_start) f.distance_start = s.distance;
+    if (std::isfinite(s.distance) && (!f.distance_min || s.distance < *f.distance_min))
+      f.distance_min = s.distance;
+    if (s.collision_length && std::isfinite(*s.collision_length) &&
+        (!f.collision_max || *s.collision_length > *f.collision_max))
+      f.collision_max = *s.collision_length;
+  }
+  return f;
+}
+
+std::string goal_csv(const std::vector<GoalSample>& samples) {
+  std::string csv = "tick,distance,collision_length,x,y,z\n";
+  csv.reserve(csv.size() + samples.size() * 64);
+  for (const auto& s : samples) {
+    csv += std::to_string(s.tick) + ',' + exact(s.distance) + ',';
+    if (s.collision_length) csv += exact(*s.collision_length);
+    for (double v : {s.x, s.y, s.z}) csv += ',' + exact(v);
+    csv += '\n';
+  }
+  return csv;
+}
+
+void dof_refs_json(JsonWriter& j, const SceneModel& model, const Configuration& q,
+                   const std::vector<DofRef>& refs) {
+  j.begin_array();
+  for (const auto& r : refs) {
+    const Actor& actor = model.actors[r.actor];
+    const Dof& dof = actor.dofs[r.dof];
+    const std::string suffix = dof_unit_suffix(dof);
+    j.begin_object();
+    j.field("actor", actor.name);
+    j.field("dof", dof.name);
+    j.field("value" + suffix, dof_file_value(dof, q[r.actor][r.dof]));
+    j.key("limits" + suffix);
+    if (dof.continuous) {
+      j.null();
+    } else {
+      j.begin_inline_array();
+      j.number(dof_file_value(dof, dof.lower));
+      j.number(dof_file_value(dof, dof.upper));
+      j.end_array();
+    }
+    j.end_object();
+  }
+  j.end_array();
+}
+
+std::string goal_json(const Scenario& scenario, const SessionResult& result,
+                      const std::vector<GoalSample>& samples, const GoalFigures& f) {
+  JsonWriter j;
+  j.begin_object();
+  j.field("scenario", scenario.name);
+  j.field("result", to_string(result.reason));
+  j.integer_field("exit_code", exit_code(scenario, result));
+  j.integer_field("ticks", static_cast<std::int64_t>(result.ticks));
+  j.field("wall_seconds", result.wall_seconds);
+  j.integer_field("samples", static_cast<std::int64_t>(samples.size()));
+
+  j.key("goal");
+  j.begin_object();
+  j.field("actor", f.goal->actor);
+  j.field("target", f.goal->target);
+  j.field("tolerance_m", f.goal->tolerance);
+  j.field("distance_m", result.goal_distance);
+  j.field("reached", f.reached);
+  j.field("start_distance_m", f.distance_start);
+  j.field("closest_distance_m", f.distance_min);
+  j.key("path");
+  j.begin_object();
+  j.field("checked", f.path_checked);
+  j.key("collision_free");
+  f.path_checked ? j.boolean(f.path_collision_free) : j.null();
+  j.integer_field("collision_ticks", static_cast<std::int64_t>(result.path_collision_ticks));
+  j.key("first_collision_tick");
+  result.first_path_collision ? j.integer(static_cast<std::int64_t>(*result.first_path_collision))
+                              : j.null();
+  j.field("max_collision_length_m", f.collision_max);
+  j.end_object();
+  j.end_object();
+
+  // The goal actor against everything else at the end; null when it has no geometry.
+  j.key("final_collision");
+  if (result.collision_length) {
+    j.begin_object();
+    j.field("actor", result.collision_actor);
+    j.field("colliding", f.final_colliding);
+    j.field("length_m", *result.collision_length);
+    j.integer_field("crossing_pairs", static_cast<std::int64_t>(result.crossing_pairs));
+    j.end_object();
+  } else {
+    j.null();
+  }
+
+  j.field("joints_within_limits", f.beyond_limits.empty());
+  j.key("joints_beyond_limits");
+  dof_refs_json(j, scenario.model, result.final_configuration, f.beyond_limits);
+  j.key("joints_at_limit");
+  dof_refs_json(j, scenario.model, result.final_configuration, f.at_limit);
+  if (!scenario.aspect_guards.empty())
+    j.integer_field("aspect_held_ticks", static_cast<std::int64_t>(result.aspect_held_ticks));
+
+  j.key("final_configuration");
+  j.begin_object();
+  for (std::size_t a = 0; a < scenario.model.actors.size(); ++a) {
+    j.key(scenario.model.actors[a].name);
+    configuration_json(j, scenario.model.actors[a], result.final_configuration[a]);
+  }
+  j.end_object();
+  j.end_object();
+  return j.finish();
+}
+
+std::string path_collision_text(const SessionResult& result) {
+  std::string text = "the path collided at " + std::to_string(result.path_collision_ticks) +
+                     (result.path_collision_ticks == 1 ? " tick" : " ticks");
+  if (result.first_path_collision)
+    text += ", first at tick " + std::to_string(*result.first_path_collision);
+  return text;
+}
+
+std::string dof_refs_text(const SceneModel& model, const std::vector<DofRef>& refs) {
+  std::string text;
+  for (const auto& r : refs)
+    text += (text.empty() ? "" : ", ") + model.actors[r.actor].name + "." +
+            model.actors[r.actor].dofs[r.dof].name;
+  return text;
+}
+
+std::string goal_html(const Scenario& scenario, const SessionResult& result,
+                      const std::vector<GoalSample>& samples, const GoalFigures& f) {
+  const Goal& goal = *f.goal;
+  const bool path_collided = f.path_checked && !f.path_collision_free;
+  const bool success = f.reached && !path_collided;
+  std::string verdict_text;
+  if (success)
+    verdict_text = f.path_checked ? "target reached along a collision-free path" : "target reached";
+  else if (!f.reached)
+    verdict_text = "target NOT reached" + (path_collided ? "; " + path_collision_text(result) : "");
+  else
+    verdict_text = "target reached, but " + path_collision_text(result);
+
+  std::string h = page_head(scenario.name, verdict_text);
+  h += "<h1>Goal check: " + html_escape(scenario.name) + " <span class=\"verdict " +
+       (success ? "ok" : "bad") + "\">" + html_escape(verdict_text) + "</span></h1>\n";
+  h += "<p>Actor <b>" + html_escape(goal.actor) + "</b>, target <b>" + html_escape(goal.target) +
+       "</b>. Session: " + html_escape(std::string(to_string(result.reason))) + " after " +
+       std::to_string(result.ticks) + " ticks (exit code " +
+       std::to_string(exit_code(scenario, result)) + ", " + fixed(result.wall_seconds, 2) +
+       " s).</p>\n";
+
+  h += "<h2>Verdict</h2>\n";
+  h += "<table>\n<tr><th>criterion</th><th>result</th><th>detail</th></tr>\n";
+  h += "<tr><td>" + html_escape(goal.actor) + " at " + html_escape(goal.target) + "</td>" +
+       yes_no_cell(f.reached, "reached", "not reached") + "<td>distance " +
+       (result.goal_distance ? metres_text(*result.goal_distance) : "n/a") + ", tolerance " +
+       metres_text(goal.tolerance) + "</td></tr>\n";
+  h += "<tr><td>path</td>";
+  if (f.path_checked)
+    h += yes_no_cell(f.path_collision_free, "collision-free at every tick", "collided") + "<td>" +
+         (f.path_collision_free ? "" : html_escape(path_collision_text(result))) +
+         (f.collision_max ? std::string(f.path_collision_free ? "" : "; ") +
+                                "largest collision-line length " + metres_text(*f.collision_max)
+                          : "") +
+         "</td></tr>\n";
+  else
+    h += "<td>not checked</td><td>goal.collision_free_path is off</td></tr>\n";
+  h += "<tr><td>" + html_escape(goal.actor) + " against the scene at the end</td>";
+  if (result.collision_length)
+    h += yes_no_cell(!f.final_colliding, "no collision", "collides") +
+         "<td>collision-line length " + metres_text(*result.collision_length) + ", " +
+         std::to_string(result.crossing_pairs) + " crossing pairs</td></tr>\n";
+  else
+    h += "<td>not checked</td><td>the actor has no geometry</td></tr>\n";
+  const std::string beyond = dof_refs_text(scenario.model, f.beyond_limits);
+  const std::string at = dof_refs_text(scenario.model, f.at_limit);
+  h += "<tr><td>joints within their limits</td>" +
+       yes_no_cell(f.beyond_limits.empty(), "within limits",
+                   std::to_string(f.beyond_limits.size()) + " beyond") +
+       "<td>" + (beyond.empty() ? "" : "beyond: " + html_escape(beyond)) +
+       (!beyond.empty() && !at.empty() ? "; " : "") +
+       (at.empty() ? "" : "at a limit: " + html_escape(at)) + "</td></tr>\n";
+  if (!scenario.aspect_guards.empty())
+    h += "<tr><td>chains kept in their aspect</td><td>" + std::to_string(result.aspect_held_ticks) +
+         " ticks held</td><td>ticks at which a summed update would have left a chain's aspect, "
+         "so its joints stayed where they were</td></tr>\n";
+  h += "</table>\n";
+
+  // Every actor: a carried part and the manikin carrying it both matter.
+  h += "<h2>Final configuration</h2>\n";
+  for (std::size_t a = 0; a < scenario.model.actors.size(); ++a) {
+    const Actor& actor = scenario.model.actors[a];
+    const auto& q = result.final_configuration[a];
+    h += "<table>\n<tr><th colspan=\"4\">" + html_escape(actor.name) +
+         "</th></tr>\n<tr><th>DOF</th><th>value</th><th>limits</th><th>state</th></tr>\n";
+    for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
+      const Dof& dof = actor.dofs[d];
+      std::string state;
+      switch (limit_state(dof, q[d])) {
+        case LimitState::Within:
+          state = "<td class=\"ok\">within</td>";
+          break;
+        case LimitState::AtLimit:
+          state = "<td class=\"warn\">at a limit</td>";
+          break;
+        case LimitState::Beyond:
+          state = "<td class=\"bad\">beyond a limit</td>";
+          break;
+        case LimitState::Free:
+          state = "<td></td>";
+          break;
+      }
+      h += "<tr><td>" + html_escape(dof.name) + "</td><td>" + dof_value_text(dof, q[d]) +
+           "</td><td>" + range_text(dof, dof.lower, dof.upper) + "</td>" + state + "</tr>\n";
+    }
+    h += "</table>\n";
+  }
+
+  h += "<h2>Over the run</h2>\n<p>Distance to the target: start " +
+       (f.distance_start ? metres_text(*f.distance_start) : "n/a") + ", closest " +
+       (f.distance_min ? metres_text(*f.distance_min) : "n/a") + ", final " +
+       (result.goal_distance ? metres_text(*result.goal_distance) : "n/a") + ". " +
+       std::to_string(samples.size()) + " samples";
+  if (samples.size() > static_cast<std::size_t>(kPlotWidth))
+    h += "; each plot over ticks draws the lowest and highest value per pixel column";
+  h += ".</p>\n";
+  h +=
+      line_plot("Distance of " + goal.actor + " to " + goal.target, "distance (m)",
+                tick_series(samples, [](const GoalSample& s) { return std::optional(s.distance); }),
+                {{goal.tolerance, "tolerance"}}, kBlue);
+  // Only with goal.collision_free_path does the session measure it at every tick.
+  const bool has_collision = std::any_of(samples.begin(), samples.end(),
+                                         [](const GoalSample& s) { return s.collision_length; });
+  if (has_collision)
+    h += line_plot("Collision-line length of " + goal.actor + " against the scene", "length (m)",
+                   tick_series(samples, [](const GoalSample& s) { return s.collision_length; }), {},
+                   kBlue);
+
+  std::optional<PlaneMark> above, side;
+  if (f.target) above = PlaneMark{f.target->x, f.target->y, f.target->name};
+  h += plane_view("Path seen from above", "x (m)", "y (m)",
+                  plane_path(
+                      samples, [](const GoalSample& s) { return s.x; },
+                      [](const GoalSample& s) { return s.y; }),
+                  above);
+  // Seen along the horizontal axis it moved less along, so the view shows the more of the path.
+  auto spread = [&](double GoalSample::*axis) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const auto& s : samples)
+      if (std::isfinite(s.*axis)) lo = std::min(lo, s.*axis), hi = std::max(hi, s.*axis);
+    return hi > lo ? hi - lo : 0.0;
+  };
+  const bool along_x = spread(&GoalSample::x) > spread(&GoalSample::y);
+  const double GoalSample::*horizontal = along_x ? &GoalSample::x : &GoalSample::y;
+  if (f.target) side = PlaneMark{along_x ? f.target->x : f.target->y, f.target->z, f.target->name};
+  h += plane_view(std::string("Path seen from the side (") + (along_x ? "x" : "y") + ", z)",
+                  along_x ? "x (m)" : "y (m)", "z (m)",
+                  plane_path(
+                      samples, [&](const GoalSample& s) { return s.*horizontal; },
+                      [](const GoalSample& s) { return s.z; }),
+                  side);
+  if (!f.actor->dof_index("z"))
+    h += "<p class=\"note\">" + html_escape(goal.actor) +
+         " has no DOF z: its height counts 0 and does not enter the distance.</p>\n";
+  h += "<p class=\"note\">Files alongside: goal.csv (one row per tick), report.json.</p>\n"
+       "</body>\n</html>\n";
+  return h;
+}
+
+}  // namespace
+
+void write_goal_report(const std::filesystem::path& dir, const Scenario& scenario,
+                       const SessionResult& result, const std::vector<GoalSample>& samples) {
+  if (!scenario.goal)
+    throw std::invalid_argument("goal report: scenario '" + scenario.name + "' has no goal");
+  if (!scenario.model.actor_index(scenario.goal->actor))
+    throw std::invalid_argument("goal report: scenario '" + scenario.name + "' has no actor '" +
+                                scenario.goal->actor + "'");
+  // Checked before any file is written, so a report is either whole or absent.
+  const auto& q = result.final_configuration;
+  bool fits = q.size() == scenario.model.actors.size();
+  for (std::size_t a = 0; fits && a < q.size(); ++a)
+    fits = q[a].size() == scenario.model.actors[a].dofs.size();
+  if (!fits)
+    throw std::invalid_argument("goal report: the final configuration does not fit the model of '" +
+                                scenario.name + "'");
+  const GoalFigures figures = goal_figures(scenario, result, samples);
+
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error)
+    throw std::runtime_error("cannot create the report folder " + dir.string() + ": " +
+                             error.message());
+  write_file(dir / "goal.csv", goal_csv(samples));
+  write_file(dir / "report.json", goal_json(scenario, result, samples, figures));
+  write_file(dir / "report.html", goal_html(scenario, result, samples, figures));
 }
 
 }  // namespace dmu

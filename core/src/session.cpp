@@ -135,6 +135,7 @@ struct Session::Impl {
   std::vector<ViewSample> view_samples;
   std::optional<double> cone_radius;
   std::optional<std::size_t> x_dof, y_dof;  // the task actor's root position, for the report
+  std::vector<GoalSample> goal_samples;      // a goal's distance at every tick, for the report
 
   explicit Impl(Session& session) : s(session), bb(session.blackboard_) {
     for (const auto& a : bb.agents())
@@ -449,6 +450,10 @@ struct Session::Impl {
     };
     write_row(bb.tick(), {});
     if (auto dist = distance()) {
+      std::optional<double> path_length;
+      if (sc.collision_free_path && goal_collision)
+        path_length = goal_collision->evaluate(bb.configuration()).length;
+      record_goal(*dist, path_length);
       progress(*dist);
       if (reached(*dist)) return finish(StopReason::TargetReached, started);
     }
@@ -530,8 +535,11 @@ struct Session::Impl {
       result.ticks = bb.tick();
 
       const auto dist = distance();
-      if (sc.collision_free_path && goal_collision &&
-          goal_collision->evaluate(bb.configuration()).colliding()) {
+      std::optional<double> path_length;
+      if (sc.collision_free_path && goal_collision)
+        path_length = goal_collision->evaluate(bb.configuration()).length;
+      if (dist) record_goal(*dist, path_length);
+      if (path_length && *path_length > 0.0) {
         if (result.path_collision_ticks++ == 0) {
           result.first_path_collision = bb.tick();
           const std::string text = "tick " + std::to_string(bb.tick()) + ": '" +
@@ -566,6 +574,19 @@ struct Session::Impl {
         log(os.str());
       }
     }
+  }
+
+  void record_goal(double distance, std::optional<double> collision_length) {
+    GoalSample sample;
+    sample.tick = bb.tick();
+    sample.distance = distance;
+    sample.collision_length = collision_length;
+    const Actor& actor = bb.model().actors[*bb.model().actor_index(s.scenario_.goal->actor)];
+    const auto& q = bb.configuration()[*bb.model().actor_index(s.scenario_.goal->actor)];
+    if (const auto d = actor.dof_index("x")) sample.x = q[*d];
+    if (const auto d = actor.dof_index("y")) sample.y = q[*d];
+    if (const auto d = actor.dof_index("z")) sample.z = q[*d];
+    goal_samples.push_back(sample);
   }
 
   void record_view(const VisibilityVerdict& v) {
@@ -636,12 +657,13 @@ struct Session::Impl {
     events.flush();
     if (!s.options_.results_dir.empty()) {
       write_summary_file();
-      if (visibility) {
-        try {
+      try {
+        if (visibility)
           write_visibility_report(s.options_.results_dir, s.scenario_, result, view_samples);
-        } catch (const std::exception& e) {
-          log(std::string("warning: no report: ") + e.what());
-        }
+        else if (s.scenario_.goal)
+          write_goal_report(s.options_.results_dir, s.scenario_, result, goal_samples);
+      } catch (const std::exception& e) {
+        log(std::string("warning: no report: ") + e.what());
       }
     }
     return result;
@@ -815,7 +837,8 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
   }
   if (!results_dir.empty()) {
     os << "results: " << results_dir.string() << "/\n";
-    if (r.visibility) os << "report:  " << (results_dir / "report.html").string() << "\n";
+    if (r.visibility || scenario.goal)
+      os << "report:  " << (results_dir / "report.html").string() << "\n";
   }
 }
 

@@ -1,9 +1,11 @@
 // The comfort report: ISO 11226 classes and the RULA neck score at their band edges, the
-// comfort figures of the manikin from forward kinematics, and the report's three files.
+// comfort figures of the manikin from forward kinematics, and the report's three files; the
+// goal report's three files.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -335,12 +337,13 @@ double json_number(const std::string& json, const std::string& key) {
   return std::strtod(json.c_str() + p + key.size() + 4, nullptr);
 }
 
-class Report : public ::testing::Test {
+// A fresh folder per test, named after it.
+class ReportFolder : public ::testing::Test {
  protected:
   void SetUp() override {
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
     dir_ = std::filesystem::temp_directory_path() /
-           ("dmu-report-" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
+           ("dmu-" + std::string(test->test_suite_name()) + "-" + test->name() + "-" +
             std::to_string(::getpid()));
     std::filesystem::remove_all(dir_);
   }
@@ -352,6 +355,11 @@ class Report : public ::testing::Test {
       std::filesystem::remove_all(dir_);
   }
 
+  std::filesystem::path dir_;
+};
+
+class Report : public ReportFolder {
+ protected:
   // A run of n ticks walking the manikin toward the target, the cone widening from tick 2.
   static std::vector<ViewSample> samples(std::size_t n) {
     std::vector<ViewSample> out(n);
@@ -391,7 +399,6 @@ class Report : public ::testing::Test {
     return r;
   }
 
-  std::filesystem::path dir_;
   Manikin m_;
 };
 
@@ -503,6 +510,246 @@ TEST_F(Report, NeedsAVisibilityTaskAndAFittingConfiguration) {
   r.final_configuration.clear();
   EXPECT_THROW(write_visibility_report(dir_, m_.s, r, {}), std::invalid_argument);
   EXPECT_FALSE(std::filesystem::exists(dir_));  // nothing half-written
+}
+
+// --- the goal report ----------------------------------------------------------------------
+
+// A part carried to a slot (the goal, its path checked) and an arm whose elbow the cases put at
+// or over its limit.
+const char* kGoalScene = R"(name: goal-report
+angle_unit: deg
+delta_pos: 0.01
+delta_or: 1
+actors:
+  - name: part
+    dofs:
+      - {name: x, type: translational, lower: -2, upper: 2}
+      - {name: y, type: translational, lower: -2, upper: 2}
+      - {name: z, type: translational, lower: 0, upper: 1}
+      - {name: theta, type: rotational, continuous: true}
+    start: {x: -1, y: 0.5, z: 0.5}
+    geometry:
+      - {name: part-body, box: {size: [0.1, 0.1, 0.1]}}
+  - name: arm
+    dofs:
+      - {name: elbow, type: rotational, lower: -90, upper: 90}
+      - {name: slide, type: translational, lower: 0, upper: 0.5}
+    start: {slide: 0.25}
+targets:
+  - {name: slot, position: [1, 1, 0.2]}
+goal: {actor: part, target: slot, tolerance: 0.05, collision_free_path: true}
+agents:
+  - {id: pull, kind: attraction, actor: part, dofs: [x, y]}
+)";
+
+class GoalReport : public ReportFolder {
+ protected:
+  // n ticks of the part going straight from its start to the slot, further along x than along
+  // y; with the path checked, colliding at the given ticks.
+  std::vector<GoalSample> samples(std::size_t n, bool checked,
+                                  const std::vector<std::uint64_t>& colliding = {}) const {
+    std::vector<GoalSample> out(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double t =
+          static_cast<double>(k) / static_cast<double>(std::max<std::size_t>(n, 2) - 1);
+      GoalSample& g = out[k];
+      g.tick = k;
+      g.x = -1 + 2 * t;
+      g.y = 0.5 + 0.5 * t;
+      g.z = 0.5 - 0.3 * t;
+      g.distance = std::hypot(1 - g.x, 1 - g.y, 0.2 - g.z);
+      if (checked)
+        g.collision_length =
+            std::find(colliding.begin(), colliding.end(), k) != colliding.end() ? 0.125 : 0.0;
+    }
+    return out;
+  }
+
+  // The part at the slot; the elbow at elbow_deg.
+  SessionResult result(StopReason reason, double elbow_deg, std::uint64_t path_collisions) const {
+    SessionResult r;
+    r.reason = reason;
+    r.ticks = 4;
+    r.wall_seconds = 0.75;
+    r.goal_distance = reason == StopReason::TargetReached ? 0.01 : 0.5;
+    r.collision_length = 0.0;
+    r.collision_actor = "part";
+    r.final_configuration = s_.start;
+    r.final_configuration[0] = {1, 0.99, 0.2, 0.0};
+    r.final_configuration[1][0] = elbow_deg * kDeg;
+    r.path_collision_ticks = path_collisions;
+    if (path_collisions > 0) r.first_path_collision = 2;
+    return r;
+  }
+
+  Scenario s_ = parse_scenario(kGoalScene, "goal-report.yaml");
+};
+
+TEST_F(GoalReport, AReachedCleanRunWritesTheThreeFiles) {
+  const auto run = samples(5, true);
+  // The blackboard clamps to a limit exactly: at it is still within it.
+  write_goal_report(dir_, s_, result(StopReason::TargetReached, 90, 0), run);
+  for (const char* name : {"goal.csv", "report.json", "report.html"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir_ / name)) << name;
+
+  const std::string csv = read(dir_ / "goal.csv");
+  EXPECT_EQ(count(csv, "\n"), 1 + run.size());
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "tick,distance,collision_length,x,y,z");
+  EXPECT_NE(csv.find("\n0,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",0,-1,0.5,0.5\n"), std::string::npos) << csv;  // tick 0: no collision
+  EXPECT_NE(csv.find("\n4,0,0,1,1,0.2"), std::string::npos) << csv;  // at the slot
+
+  const std::string json = read(dir_ / "report.json");
+  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
+  for (const char* expected : {R"("scenario": "goal-report")",
+                               R"("result": "target reached")",
+                               R"("exit_code": 0)",
+                               R"("ticks": 4)",
+                               R"("wall_seconds": 0.75)",
+                               R"("actor": "part")",
+                               R"("target": "slot")",
+                               R"("tolerance_m": 0.05)",
+                               R"("distance_m": 0.01)",
+                               R"("reached": true)",
+                               R"("checked": true)",
+                               R"("collision_free": true)",
+                               R"("collision_ticks": 0)",
+                               R"("first_collision_tick": null)",
+                               R"("colliding": false)",
+                               R"("crossing_pairs": 0)",
+                               R"("joints_within_limits": true)",
+                               R"("joints_beyond_limits": [])",
+                               R"("dof": "elbow")",
+                               R"("part": {)",
+                               R"("arm": {)",
+                               R"("x_m": 1,)",
+                               R"("theta_deg": 0)",
+                               R"("slide_m": 0.25)"})
+    EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
+  EXPECT_NEAR(json_number(json, "elbow_deg"), 90.0, 1e-9);
+  EXPECT_GT(json.find(R"("dof": "elbow")"), json.find("joints_at_limit"));
+  EXPECT_EQ(json.find("aspect_held_ticks"), std::string::npos);  // no aspect guards
+
+  const std::string html = read(dir_ / "report.html");
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(html.find("verdict ok\">target reached along a collision-free path"),
+            std::string::npos);
+  EXPECT_EQ(html.find("NOT reached"), std::string::npos);
+  EXPECT_EQ(html.find("verdict bad"), std::string::npos);
+  // Distance, collision length, from above, from the side (x moved more than y).
+  EXPECT_EQ(count(html, "<svg"), 4u);
+  EXPECT_NE(html.find("Path seen from the side (x, z)"), std::string::npos);
+  EXPECT_EQ(count(html, ">slot</text>"), 2u);  // the target in both views
+  EXPECT_NE(html.find(">tolerance</text>"), std::string::npos);
+  EXPECT_NE(html.find("at a limit"), std::string::npos);
+  EXPECT_EQ(html.find("beyond a limit"), std::string::npos);
+  for (const char* outside : {"<script", "<link", "src=", "@import", "url("})
+    EXPECT_EQ(html.find(outside), std::string::npos) << outside;
+}
+
+TEST_F(GoalReport, ACollidedPathAndAJointOverItsLimitAreFailures) {
+  s_.aspect_guards.emplace_back();
+  SessionResult r = result(StopReason::TargetReached, 95, 2);
+  r.aspect_held_ticks = 7;
+  write_goal_report(dir_, s_, r, samples(5, true, {2, 3}));
+
+  const std::string csv = read(dir_ / "goal.csv");
+  EXPECT_NE(csv.find("\n2,"), std::string::npos);
+  EXPECT_NE(csv.find(",0.125,"), std::string::npos) << csv;
+
+  const std::string json = read(dir_ / "report.json");
+  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
+  for (const char* expected :
+       {R"("exit_code": 6)", R"("reached": true)", R"("collision_free": false)",
+        R"("collision_ticks": 2)", R"("first_collision_tick": 2)",
+        R"("max_collision_length_m": 0.125)", R"("joints_within_limits": false)",
+        R"("joints_at_limit": [])", R"("aspect_held_ticks": 7)"})
+    EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
+  const auto elbow = json.find(R"("dof": "elbow")");
+  ASSERT_NE(elbow, std::string::npos);
+  EXPECT_GT(elbow, json.find("joints_beyond_limits"));
+  EXPECT_LT(elbow, json.find("joints_at_limit"));
+  EXPECT_NEAR(json_number(json, "elbow_deg"), 95.0, 1e-9);
+
+  const std::string html = read(dir_ / "report.html");
+  EXPECT_NE(html.find("verdict bad\">target reached, but the path collided at 2 ticks, first at "
+                      "tick 2"),
+            std::string::npos);
+  EXPECT_EQ(html.find("collision-free path"), std::string::npos);
+  EXPECT_NE(html.find("beyond a limit"), std::string::npos);
+  EXPECT_NE(html.find("arm.elbow"), std::string::npos);
+  EXPECT_NE(html.find("7 ticks held"), std::string::npos);
+  EXPECT_EQ(count(html, "<svg"), 4u);
+}
+
+TEST_F(GoalReport, AnUnreachedGoalWithoutPathCheck) {
+  s_.collision_free_path = false;
+  write_goal_report(dir_, s_, result(StopReason::MaxTicks, 0, 0), samples(3, false));
+
+  // Every row: tick, distance, an empty collision length, x, y, z.
+  const std::string csv = read(dir_ / "goal.csv");
+  EXPECT_EQ(count(csv, "\n"), 4u);
+  std::istringstream rows(csv.substr(csv.find('\n') + 1));
+  for (std::string row; std::getline(rows, row);) {
+    EXPECT_EQ(count(row, ","), 5u) << row;
+    const auto second = row.find(',', row.find(',') + 1);
+    EXPECT_EQ(row[second + 1], ',') << row;
+  }
+
+  const std::string json = read(dir_ / "report.json");
+  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
+  for (const char* expected : {R"("exit_code": 3)", R"("reached": false)", R"("checked": false)",
+                               R"("collision_free": null)", R"("max_collision_length_m": null)",
+                               R"("joints_within_limits": true)"})
+    EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
+
+  const std::string html = read(dir_ / "report.html");
+  EXPECT_NE(html.find("verdict bad\">target NOT reached<"), std::string::npos);
+  EXPECT_NE(html.find("not checked"), std::string::npos);
+  EXPECT_EQ(count(html, "<svg"), 3u);  // no collision length measured: no plot of it
+}
+
+TEST_F(GoalReport, ALongRunStaysSmall) {
+  const auto run = samples(100000, true, {500, 501});
+  write_goal_report(dir_, s_, result(StopReason::TargetReached, 0, 2), run);
+  EXPECT_EQ(count(read(dir_ / "goal.csv"), "\n"), 1 + run.size());
+  EXPECT_LT(read(dir_ / "report.html").size(), 400000u);
+  EXPECT_TRUE(JsonSyntax::valid(read(dir_ / "report.json")));
+}
+
+TEST_F(GoalReport, NoSamplesStillGivesAReport) {
+  write_goal_report(dir_, s_, result(StopReason::NoAgents, 0, 0), {});
+  EXPECT_EQ(read(dir_ / "goal.csv"), "tick,distance,collision_length,x,y,z\n");
+  EXPECT_TRUE(JsonSyntax::valid(read(dir_ / "report.json")));
+  EXPECT_NE(read(dir_ / "report.html").find("no values reported"), std::string::npos);
+}
+
+TEST_F(GoalReport, NeedsAGoalAndAFittingConfiguration) {
+  Scenario s = s_;
+  s.goal.reset();
+  EXPECT_THROW(write_goal_report(dir_, s, result(StopReason::TargetReached, 0, 0), {}),
+               std::invalid_argument);
+  SessionResult r = result(StopReason::TargetReached, 0, 0);
+  r.final_configuration[1].pop_back();
+  EXPECT_THROW(write_goal_report(dir_, s_, r, {}), std::invalid_argument);
+  r.final_configuration.clear();
+  EXPECT_THROW(write_goal_report(dir_, s_, r, {}), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(dir_));  // nothing half-written
+}
+
+TEST_F(GoalReport, AFolderThatCannotBeWrittenThrows) {
+  std::filesystem::create_directories(dir_);
+  const auto file = dir_ / "a-file";
+  std::ofstream(file) << "not a folder";
+  const SessionResult r = result(StopReason::TargetReached, 0, 0);
+  try {
+    write_goal_report(file / "report", s_, r, samples(3, true));
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find((file / "report").string()), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(write_goal_report(file, s_, r, samples(3, true)), std::runtime_error);
 }
 
 }  // namespace

@@ -29,6 +29,24 @@ struct ViewSample {
   double x = 0.0, y = 0.0;
 };
 
+// One tick of a session with a goal (an actor to a target), as the session loop saw it.
+struct GoalSample {
+  std::uint64_t tick = 0;
+  double distance = 0.0;                   // the goal actor's DOFs x, y, z to the target (m)
+  std::optional<double> collision_length;  // the goal actor against the scene, when checked
+  double x = 0.0, y = 0.0, z = 0.0;        // the goal actor's position DOFs (0 when absent)
+};
+
+// Writes goal.csv (a row per sample), report.json and report.html for a session with a goal:
+// the verdict (reached, distance and tolerance, path collision-free when it was checked,
+// joints within limits), the final configuration of every actor, and plots over the ticks of
+// the distance to the target, the goal actor's collision length (when checked) and its path
+// seen from above and from the side. Throws std::runtime_error when a file cannot be written,
+// std::invalid_argument (before writing anything) when the scenario has no goal or the final
+// configuration does not fit it.
+void write_goal_report(const std::filesystem::path& dir, const Scenario& scenario,
+                       const SessionResult& result, const std::vector<GoalSample>& samples);
+
 enum class IsoClass { Acceptable, Conditional, NotAcceptable };
 std::string_view to_string(IsoClass c);
 
