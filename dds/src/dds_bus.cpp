@@ -22,6 +22,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include "dmu/dds/convert.hpp"
 #include "dmuPubSubTypes.h"
@@ -112,7 +113,10 @@ class Node {
       throw std::runtime_error("cannot create a DDS participant on domain " +
                                std::to_string(o.domain));
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    // Readers start disabled; see enable_readers().
+    fdds::SubscriberQos subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    subscriber_qos.entity_factory().autoenable_created_entities = false;
+    subscriber_ = participant_->create_subscriber(subscriber_qos);
     if (!publisher_ || !subscriber_) throw std::runtime_error("cannot create DDS publisher");
   }
 
@@ -145,14 +149,33 @@ class Node {
     return w;
   }
 
+  // A disabled reader: it matches no writer and calls no listener until enable_readers().
   fdds::DataReader* reader(fdds::Topic* t, const fdds::DataReaderQos& qos,
                            fdds::DataReaderListener* listener) {
     auto* r = subscriber_->create_datareader(t, qos, listener, fdds::StatusMask::all());
     if (!r) throw std::runtime_error("cannot create DDS reader for " + t->get_name());
+    readers_.push_back(r);
     return r;
   }
 
+  // Enables every reader made so far. Owners call it once they have stored all their reader
+  // pointers, which their listener compares against. Created enabled, a reader matches the
+  // writers its participant already knows inside create_datareader(), and a TRANSIENT_LOCAL
+  // writer's history (the description and geometry for an agent that starts after the
+  // blackboard, the agents' status for a restarted blackboard) could reach on_data_available
+  // before create_datareader() had returned: the listener did not recognise the reader, left
+  // the sample untaken, and as the description is written once, that agent never joined
+  // ("waiting for a blackboard...": about 1 in 1000 agent starts beside others, more under
+  // load). Enabled here, every callback finds its reader.
+  void enable_readers() {
+    for (auto* r : readers_)
+      if (r->enable() != ReturnCode_t::RETCODE_OK)
+        throw std::runtime_error("cannot enable the DDS reader for " +
+                                 r->get_topicdescription()->get_name());
+  }
+
  private:
+  std::vector<fdds::DataReader*> readers_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -291,6 +314,7 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
     description_reader = node.reader(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
                                      reader_qos(Durability::TransientLocal, 1), this);
     domain = o.domain;
+    node.enable_readers();  // only now that the listener can tell the readers apart
   }
 
   void push(ServerInput in) {
@@ -461,6 +485,7 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
                                reader_qos(Durability::TransientLocal, 1), this);
     geometry_reader = node.reader(node.topic<msg::GeometryChunkPubSubType>(kGeometryTopic),
                                   geometry_reader_qos(), this);
+    node.enable_readers();  // only now that the listener can tell the readers apart
     heartbeat = std::thread([this] {
       std::unique_lock lock(mutex);
       while (!heartbeat_cv.wait_for(lock, kLivelinessAssertPeriod, [this] { return closing; })) {
