@@ -2,12 +2,18 @@
 // An agent runtime on a thread of the test, over the in-process bus: the real agent code
 // without processes or DDS.
 
+#include <unistd.h>
+
 #include <atomic>
+#include <filesystem>
+#include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "dmu/core/agent_runtime.hpp"
 #include "dmu/core/inprocess_bus.hpp"
+#include "dmu/core/session.hpp"
 
 namespace dmu::test {
 
@@ -35,5 +41,28 @@ struct AgentThread {
     join();
   }
 };
+
+struct InProcessRun {
+  SessionResult result;
+  std::filesystem::path results;  // the session's results folder
+};
+
+// Runs the scenario to its end with every agent it names on a thread of its own, its results in
+// a folder of the temporary directory named after `name` and this process (ctest runs tests in
+// parallel processes).
+inline InProcessRun run_in_process(const Scenario& s, const std::string& name,
+                                   const std::filesystem::path& temp_dir) {
+  InProcessBus bus;
+  InProcessBus::Server server(bus);
+  SessionOptions o;
+  o.session_id = name;
+  o.results_dir = temp_dir / ("dmu-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(o.results_dir);
+  Session session(s, server, o);
+  std::vector<std::unique_ptr<AgentThread>> agents;
+  for (const auto& a : s.agents) agents.push_back(std::make_unique<AgentThread>(bus, a.id, a.kind));
+  std::atomic<bool> stop{false};
+  return {session.run(stop), o.results_dir};
+}
 
 }  // namespace dmu::test

@@ -20,7 +20,6 @@ namespace dmu {
 namespace {
 
 namespace fs = std::filesystem;
-using test::AgentThread;
 
 // trajectory.csv as configurations (every actor's DOFs in order).
 std::vector<Configuration> read_path(const fs::path& file, const SceneModel& model) {
@@ -48,22 +47,13 @@ std::vector<Configuration> read_path(const fs::path& file, const SceneModel& mod
 TEST(BottleTrap, TheBottleGoesThroughTheTrapInTheHandsWithoutCollision) {
   const Scenario s = load_scenario(fs::path(DMU_SCENARIOS_DIR) / "bottle-trap.yaml");
   EXPECT_GE(s.model.dof_count(), 23u);
-  InProcessBus bus;
-  InProcessBus::Server server(bus);
-  SessionOptions o;
-  o.session_id = "bottle";
-  o.results_dir = fs::path(::testing::TempDir()) / ("dmu-bottle-" + std::to_string(::getpid()));
-  fs::remove_all(o.results_dir);
-  Session session(s, server, o);
-  std::vector<std::unique_ptr<AgentThread>> agents;
-  for (const auto& a : s.agents) agents.push_back(std::make_unique<AgentThread>(bus, a.id, a.kind));
-  std::atomic<bool> stop{false};
-  const SessionResult r = session.run(stop);
+  const auto run = test::run_in_process(s, "bottle", ::testing::TempDir());
+  const SessionResult& r = run.result;
   ASSERT_EQ(r.reason, StopReason::TargetReached);
   ASSERT_TRUE(r.goal_distance);
   EXPECT_LE(*r.goal_distance, s.goal->tolerance);
 
-  const auto path = read_path(o.results_dir / "trajectory.csv", s.model);
+  const auto path = read_path(run.results / "trajectory.csv", s.model);
   ASSERT_GT(path.size(), 100u);
   const std::size_t manikin = *s.model.actor_index("manikin");
   const std::size_t bottle = *s.model.actor_index("bottle");

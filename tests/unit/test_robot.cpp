@@ -23,7 +23,6 @@ namespace dmu {
 namespace {
 
 namespace fs = std::filesystem;
-using test::AgentThread;
 
 Scenario robot_wall() {
   return load_scenario(fs::path(DMU_SCENARIOS_DIR) / "robot-wall.yaml");
@@ -52,17 +51,8 @@ std::vector<std::vector<double>> read_trajectory(const fs::path& file) {
 
 TEST(RobotWall, TheToolReachesTheSpotInItsAspectWithoutCollision) {
   const Scenario s = robot_wall();
-  InProcessBus bus;
-  InProcessBus::Server server(bus);
-  SessionOptions o;
-  o.session_id = "robot-wall";
-  o.results_dir = fs::path(::testing::TempDir()) / ("dmu-robot-wall-" + std::to_string(::getpid()));
-  fs::remove_all(o.results_dir);
-  Session session(s, server, o);
-  std::vector<std::unique_ptr<AgentThread>> agents;
-  for (const auto& a : s.agents) agents.push_back(std::make_unique<AgentThread>(bus, a.id, a.kind));
-  std::atomic<bool> stop{false};
-  const SessionResult r = session.run(stop);
+  const auto run = test::run_in_process(s, "robot-wall", ::testing::TempDir());
+  const SessionResult& r = run.result;
   ASSERT_EQ(r.reason, StopReason::TargetReached);
   ASSERT_TRUE(r.visibility);
   EXPECT_TRUE(r.visibility->success());
@@ -70,7 +60,7 @@ TEST(RobotWall, TheToolReachesTheSpotInItsAspectWithoutCollision) {
   EXPECT_LE(r.visibility->reach_position_error, s.visibility->reach->tolerance);
 
   // Independently of the agents, on the recorded path.
-  const auto rows = read_trajectory(o.results_dir / "trajectory.csv");
+  const auto rows = read_trajectory(run.results / "trajectory.csv");
   ASSERT_GT(rows.size(), 100u);
   const Actor& robot = s.model.actors[0];
   const AspectGuard& guard = s.aspect_guards.at(0);

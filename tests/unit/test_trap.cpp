@@ -21,7 +21,6 @@ namespace dmu {
 namespace {
 
 namespace fs = std::filesystem;
-using test::AgentThread;
 
 struct TrapRun {
   SessionResult result;
@@ -30,19 +29,8 @@ struct TrapRun {
 
 // Runs the scenario with every agent it names on a thread of its own.
 TrapRun run(const Scenario& s, const std::string& name) {
-  InProcessBus bus;
-  InProcessBus::Server server(bus);
-  SessionOptions o;
-  o.session_id = name;
-  // ctest runs each test as a process of its own, in parallel: a folder per process.
-  o.results_dir =
-      fs::path(::testing::TempDir()) / ("dmu-trap-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(o.results_dir);
-  Session session(s, server, o);
-  std::vector<std::unique_ptr<AgentThread>> agents;
-  for (const auto& a : s.agents) agents.push_back(std::make_unique<AgentThread>(bus, a.id, a.kind));
-  std::atomic<bool> stop{false};
-  return {session.run(stop), o.results_dir};
+  auto r = test::run_in_process(s, "trap-" + name, ::testing::TempDir());
+  return {std::move(r.result), std::move(r.results)};
 }
 
 // The built-in one lives in scenarios/, its variants (tests/scenarios/generate-traps.sh) here.
