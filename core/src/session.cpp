@@ -784,7 +784,7 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
   if (r.visibility && scenario.visibility->has_head()) {
     const VisibilityTask& task = *scenario.visibility;
     const ComfortFigures c = comfort_figures(scenario.model, task, r.final_configuration);
-    os << "comfort: head inclination " << std::setprecision(1) << c.head_inclination
+    os << "comfort: head inclination " << std::fixed << std::setprecision(1) << c.head_inclination
        << " deg (ISO 11226 " << to_string(c.inclination_class) << "), neck flexion "
        << c.neck_flexion << " deg (" << to_string(c.neck_class) << "), lateral tilt "
        << c.lateral_tilt << " deg (" << to_string(c.lateral_class) << "), RULA neck score "

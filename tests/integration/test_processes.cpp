@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <regex>
 #include <sstream>
 
 #include "dmu/core/scenario.hpp"
@@ -75,7 +76,8 @@ TEST_F(Processes, TheTrapVisibilityCheckSucceedsWithItsReport) {
   EXPECT_EQ(*code, 0) << bb->output();
   const std::string out = bb->output();
   EXPECT_NE(out.find("view:    target visible"), std::string::npos) << out;
-  EXPECT_NE(out.find("comfort: head inclination"), std::string::npos) << out;
+  EXPECT_TRUE(std::regex_search(out, std::regex(R"(comfort: head inclination \d+\.\d deg \(ISO)")))
+      << out;
   EXPECT_NE(out.find("report:  " + (dir_ / "run" / "report.html").string()), std::string::npos)
       << out;
   for (const char* file : {"report.html", "report.json", "view.csv", "trajectory.csv"})
