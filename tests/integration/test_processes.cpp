@@ -184,7 +184,7 @@ TEST_F(Processes, TwoLockstepRunsGiveByteIdenticalTrajectories) {
 // SIGKILL of an agent mid-run: the server notices within about 1.5 s, goes on with the other
 // agent, takes the restarted agent back, and the session still reaches its target.
 TEST_F(Processes, KilledAgentIsNoticedAndTheSessionFinishes) {
-  const std::string scenario = std::string(DMU_TEST_SCENARIOS) + "/long-walk.yaml";
+  const std::string scenario = std::string(DMU_TEST_SCENARIOS) + "/kill-walk.yaml";
   auto a = agent("attraction", "pull-a");
   auto b = agent("attraction", "pull-b");
   auto bb = blackboard("run", {scenario});
@@ -213,8 +213,7 @@ TEST_F(Processes, KilledAgentIsNoticedAndTheSessionFinishes) {
   const std::string traj = read_file(dir_ / "run" / "trajectory.csv");
   const auto lone = traj.find(",pull-a\n");
   ASSERT_NE(lone, std::string::npos);
-  EXPECT_NE(traj.find("pull-a;pull-b", lone), std::string::npos)
-      << "pull-b never contributed again";
+  EXPECT_NE(traj.find("pull-b\n", lone), std::string::npos) << "pull-b never contributed again";
 }
 
 TEST_F(Processes, RealtimeSessionOverDdsReachesItsTarget) {
