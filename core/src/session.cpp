@@ -54,6 +54,10 @@ std::string_view to_string(EventKind k) {
       return "max-ticks";
     case EventKind::SessionStopped:
       return "session-stopped";
+    case EventKind::PathCollision:
+      return "path-collision";
+    case EventKind::AspectHeld:
+      return "aspect-held";
   }
   return "?";
 }
@@ -525,7 +529,7 @@ struct Session::Impl {
               "' held still: the summed update would have left the chain's aspect" +
               (n > 1 ? " [" + std::to_string(n) + " ticks so far]" : "");
           log("  " + text);
-          event(EventKind::ContributionRefused, "", text, static_cast<double>(n));
+          event(EventKind::AspectHeld, "", text, static_cast<double>(n));
         }
       }
       // Its row is written once the next state is out, while the agents compute: the file
@@ -546,7 +550,7 @@ struct Session::Impl {
                                    bb.model().actors[collision_actor].name +
                                    "' collides: the path is no longer collision-free";
           log("  " + text);
-          event(EventKind::ContributionRefused, "", text);
+          event(EventKind::PathCollision, "", text);
         }
       }
       if (visibility) {

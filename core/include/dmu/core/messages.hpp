@@ -82,7 +82,9 @@ enum class EventKind : std::uint8_t {
   TargetReached,
   Stall,
   MaxTicks,
-  SessionStopped
+  SessionStopped,
+  PathCollision,  // goal.collision_free_path: the goal actor collided on the way
+  AspectHeld      // keep_aspect: a chain's joints were held for a tick
 };
 std::string_view to_string(EventKind k);
 
