@@ -177,6 +177,18 @@ std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, cons
 }
 
 // What the head and visibility agents share: an articulated actor, its eye link and a target.
+// The position of params.target, or of the goal's target when the params name none.
+Eigen::Vector3d target_position(const SessionDescription& d, const AgentSpec& spec,
+                                const YAML::Node& params) {
+  const std::string target_name = params["target"] ? params["target"].as<std::string>()
+                                  : d.goal         ? d.goal->target
+                                                   : std::string();
+  const auto ti = d.model.target_index(target_name);
+  if (!ti) throw AgentConfigError("agent '" + spec.id + "': no target ('" + target_name + "')");
+  const Target& t = d.model.targets[*ti];
+  return Eigen::Vector3d(t.x, t.y, t.z);
+}
+
 struct Viewer {
   std::size_t actor;
   std::size_t eye_link;
@@ -195,13 +207,7 @@ Viewer find_viewer(const SessionDescription& d, const AgentSpec& spec, const YAM
   if (!link)
     throw AgentConfigError("agent '" + spec.id + "': actor '" + actor.name + "' has no link '" +
                            eye + "'");
-  const std::string target_name = params["target"] ? params["target"].as<std::string>()
-                                  : d.goal         ? d.goal->target
-                                                   : std::string();
-  const auto ti = d.model.target_index(target_name);
-  if (!ti) throw AgentConfigError("agent '" + spec.id + "': no target ('" + target_name + "')");
-  const Target& t = d.model.targets[*ti];
-  return Viewer{*ai, *link, Eigen::Vector3d(t.x, t.y, t.z)};
+  return Viewer{*ai, *link, target_position(d, spec, params)};
 }
 
 std::unique_ptr<AgentAlgorithm> make_head(const SessionDescription& d, const AgentSpec& spec) {
@@ -318,13 +324,7 @@ std::unique_ptr<AgentAlgorithm> make_ik(const SessionDescription& d, const Agent
     p.on_actor = *oi;
     if (params["on_point"]) p.on_point = vector3("on_point");
   } else {
-    const std::string target_name = params["target"] ? params["target"].as<std::string>()
-                                    : d.goal         ? d.goal->target
-                                                     : std::string();
-    const auto ti = d.model.target_index(target_name);
-    if (!ti) throw AgentConfigError("agent '" + spec.id + "': no target ('" + target_name + "')");
-    const Target& t = d.model.targets[*ti];
-    p.target.position = Eigen::Vector3d(t.x, t.y, t.z);
+    p.target.position = target_position(d, spec, params);
   }
   if (params["tolerance"]) {
     p.tolerance = param_number(spec, params["tolerance"], "tolerance");

@@ -691,6 +691,18 @@ std::string view_csv(const std::vector<ViewSample>& samples) {
 }
 
 // Every number's key names its unit: _m metres, _deg degrees; wall_seconds as in summary.yaml.
+
+// The fields every report.json opens with: what ran and how it ended.
+void run_fields(JsonWriter& j, const Scenario& scenario, const SessionResult& result,
+                std::size_t samples) {
+  j.field("scenario", scenario.name);
+  j.field("result", to_string(result.reason));
+  j.integer_field("exit_code", exit_code(scenario, result));
+  j.integer_field("ticks", static_cast<std::int64_t>(result.ticks));
+  j.field("wall_seconds", result.wall_seconds);
+  j.integer_field("samples", static_cast<std::int64_t>(samples));
+}
+
 std::string report_json(const Scenario& scenario, const SessionResult& result,
                         const std::vector<ViewSample>& samples, const ComfortFigures& comfort,
                         const RunFigures& run) {
@@ -699,12 +711,7 @@ std::string report_json(const Scenario& scenario, const SessionResult& result,
   const Actor& actor = scenario.model.actors[ai];
   JsonWriter j;
   j.begin_object();
-  j.field("scenario", scenario.name);
-  j.field("result", to_string(result.reason));
-  j.integer_field("exit_code", exit_code(scenario, result));
-  j.integer_field("ticks", static_cast<std::int64_t>(result.ticks));
-  j.field("wall_seconds", result.wall_seconds);
-  j.integer_field("samples", static_cast<std::int64_t>(samples.size()));
+  run_fields(j, scenario, result, samples.size());
 
   j.key("task");
   j.begin_object();
@@ -1146,12 +1153,7 @@ std::string goal_json(const Scenario& scenario, const SessionResult& result,
                       const std::vector<GoalSample>& samples, const GoalFigures& f) {
   JsonWriter j;
   j.begin_object();
-  j.field("scenario", scenario.name);
-  j.field("result", to_string(result.reason));
-  j.integer_field("exit_code", exit_code(scenario, result));
-  j.integer_field("ticks", static_cast<std::int64_t>(result.ticks));
-  j.field("wall_seconds", result.wall_seconds);
-  j.integer_field("samples", static_cast<std::int64_t>(samples.size()));
+  run_fields(j, scenario, result, samples.size());
 
   j.key("goal");
   j.begin_object();
