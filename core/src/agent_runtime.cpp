@@ -55,7 +55,7 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
     if (error.empty()) {
       const auto index = static_cast<std::size_t>(it - d.agents.begin());
       try {
-        auto algorithm = make_agent(d, index);
+        auto algorithm = options.make ? options.make(d, index) : make_agent(d, index);
         std::size_t triangles = 0;
         for (const auto& body : d.model.bodies) triangles += body.mesh->triangle_count();
         log("joined session " + d.session_id + " of scenario '" + d.scenario + "'" +
@@ -136,6 +136,11 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
     bound->algorithm->compute(st, c);
     bus.publish(c);
     ++local.contributions;
+    if (auto message = bound->algorithm->status_message(); message != status.message) {
+      status.message = std::move(message);
+      bus.announce(status);
+    }
+    if (options.after_publish) options.after_publish(st, c);
   }
   if (code == 0) {
     status.health = AgentHealth::Leaving;

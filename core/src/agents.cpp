@@ -1,5 +1,7 @@
 #include "dmu/core/agents.hpp"
 
+#include "agent_params.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Dense>
@@ -17,7 +19,7 @@ const std::vector<std::string>& agent_kinds() {
   return kinds;
 }
 
-namespace {
+namespace agent_params {
 
 YAML::Node parse_params(const AgentSpec& spec) {
   try {
@@ -53,6 +55,14 @@ void check_keys(const AgentSpec& spec, const YAML::Node& params,
   }
 }
 
+}  // namespace agent_params
+
+namespace {
+
+using agent_params::check_keys;
+using agent_params::param_number;
+using agent_params::parse_params;
+
 std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
                                                 const AgentSpec& spec) {
   const YAML::Node params = parse_params(spec);
@@ -63,6 +73,7 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
   p.actor = *ai;
+  p.actor_name = spec.actor;
   const Actor& actor = d.model.actors[*ai];
   std::string target_name;
   if (params["follow"]) {
@@ -393,6 +404,10 @@ std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description
   if (spec.kind == "head") return make_head(description, spec);
   if (spec.kind == "visibility") return make_visibility(description, spec);
   if (spec.kind == "ik") return make_ik(description, spec);
+  if (spec.kind == "operator")
+    throw AgentConfigError("agent '" + spec.id +
+                           "' is an operator: it runs in dmu-operator (a SpaceMouse, the keyboard "
+                           "or a recording), not in dmu-agent");
   throw AgentConfigError("agent '" + spec.id + "': unknown kind '" + spec.kind + "'");
 }
 
@@ -410,7 +425,12 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
     if (offset(v[0], v[1], v[2]).norm() > p_.via_tolerance) break;
     ++next_via_;
   }
-  const bool via = next_via_ < p_.via.size();
+  // The database's intermediate targets (the operator's) come before the agent's own: the
+  // actor's first one is the goal until the blackboard has seen it reached.
+  const auto waypoint =
+      std::find_if(state.waypoints.begin(), state.waypoints.end(),
+                   [&](const Waypoint& w) { return w.actor == p_.actor_name; });
+  const bool via = waypoint != state.waypoints.end() || next_via_ < p_.via.size();
   double tx = p_.target_x, ty = p_.target_y, tz = p_.target_z;
   if (p_.follow_actor) {
     const auto& f = state.q.at(*p_.follow_actor);
@@ -419,8 +439,10 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
     tz = p_.follow_z ? f[*p_.follow_z] : 0.0;
   }
   const Eigen::Vector3d u =
-      via ? offset(p_.via[next_via_][0], p_.via[next_via_][1], p_.via[next_via_][2])
-          : offset(tx, ty, tz);
+      waypoint != state.waypoints.end() ? offset(waypoint->x, waypoint->y, waypoint->z)
+      : via ? offset(p_.via[next_via_][0], p_.via[next_via_][1], p_.via[next_via_][2])
+            : offset(tx, ty, tz);
+  if (waypoint != state.waypoints.end()) out.diagnostics.emplace_back("waypoint", 1.0);
   const double ux = u.x(), uy = u.y(), uz = u.z();
   const double distance = u.norm();
   const double pos_band = p_.position_deadband.value_or(0.5 * state.delta_pos);

@@ -140,6 +140,7 @@ Blackboard::Blackboard(SceneModel model, Configuration start, std::vector<AgentS
   alive_.assign(agents_.size(), false);
   origin_.resize(agents_.size());
   pending_.resize(agents_.size());
+  pending_waypoints_.resize(agents_.size());
   answered_.assign(agents_.size(), false);
   for (std::size_t i = 0; i < agents_.size(); ++i)
     pending_[i].delta.assign(model_.actors[agent_actor_[i]].dofs.size(), 0.0);
@@ -194,6 +195,15 @@ SubmitResult Blackboard::submit(const Contribution& c) {
       return refuse(Refusal::Oversize, "a diagnostic name is too long");
     if (!std::isfinite(value)) return refuse(Refusal::NonFinite, "diagnostic '" + name + "'");
   }
+  if (c.waypoints.size() > lim.max_waypoints)
+    return refuse(Refusal::Oversize, std::to_string(c.waypoints.size()) + " waypoints");
+  for (const auto& w : c.waypoints) {
+    if (w.label.size() > lim.max_name_length)
+      return refuse(Refusal::Oversize, "a waypoint label is too long");
+    if (!std::isfinite(w.x) || !std::isfinite(w.y) || !std::isfinite(w.z) ||
+        !std::isfinite(w.tolerance))
+      return refuse(Refusal::NonFinite, "waypoint '" + w.label + "'");
+  }
   if (c.tick < tick_)
     return refuse(Refusal::StaleTick,
                   "tick " + std::to_string(c.tick) + " < current " + std::to_string(tick_));
@@ -227,6 +237,8 @@ SubmitResult Blackboard::submit(const Contribution& c) {
   std::fill(delta.begin(), delta.end(), 0.0);
   for (std::size_t k = 0; k < index_.size(); ++k) delta[index_[k]] = c.deltas[k].second;
   normalise(actor, delta, params_.delta_pos, params_.delta_or);
+  pending_waypoints_[agent] = c.waypoints;
+  for (auto& w : pending_waypoints_[agent]) w.actor = actor.name;
   answered_[agent] = true;
   ++accepted_;
   return {};
@@ -261,7 +273,7 @@ StepReport Blackboard::step() {
       q[d] += delta[d];
       moves = moves || delta[d] != 0.0;
     }
-    if (moves) report.contributors.push_back(i);
+    if (moves || !pending_waypoints_[i].empty()) report.contributors.push_back(i);
     answered_[i] = false;
   }
   for (std::size_t a = 0; a < q_.size(); ++a) clamp(a, q_[a], &report.clamped);
@@ -280,15 +292,91 @@ StepReport Blackboard::step() {
       report.aspect_held.push_back(g);
     }
   }
+  // An actor's active waypoint is reached by the tick's update; only then come the waypoints
+  // the tick's contributions place (a waypoint placed "here" is not reached on the spot).
+  for (std::size_t a = 0; a < model_.actors.size(); ++a) {
+    const auto it = std::find_if(waypoints_.begin(), waypoints_.end(), [&](const Waypoint& w) {
+      return w.actor == model_.actors[a].name;
+    });
+    if (it == waypoints_.end()) continue;
+    const double d = waypoint_distance(*it);
+    if (d > it->tolerance) {
+      it->armed = true;
+    } else if (it->armed) {
+      report.waypoints_reached.push_back(*it);
+      waypoints_.erase(it);
+    }
+  }
+  for (std::size_t i = 0; i < agents_.size(); ++i) {
+    for (auto& w : pending_waypoints_[i]) {
+      try {
+        add_waypoint(w);
+        report.waypoints_added.push_back(waypoints_.back());
+      } catch (const std::invalid_argument&) {
+        // A full list or a bad tolerance: the placement is dropped, the motion applies.
+      }
+    }
+    pending_waypoints_[i].clear();
+  }
   ++tick_;
   return report;
+}
+
+double Blackboard::waypoint_distance(const Waypoint& w) const {
+  const auto a = model_.actor_index(w.actor);
+  assert(a);
+  const Actor& actor = model_.actors[*a];
+  const auto& q = q_[*a];
+  double sum = 0.0;
+  if (const auto d = actor.dof_index("x")) sum += (q[*d] - w.x) * (q[*d] - w.x);
+  if (const auto d = actor.dof_index("y")) sum += (q[*d] - w.y) * (q[*d] - w.y);
+  if (const auto d = actor.dof_index("z")) sum += (q[*d] - w.z) * (q[*d] - w.z);
+  return std::sqrt(sum);
+}
+
+void Blackboard::add_waypoint(Waypoint w) {
+  const auto a = model_.actor_index(w.actor);
+  if (!a) throw std::invalid_argument("unknown actor '" + w.actor + "'");
+  const Actor& actor = model_.actors[*a];
+  if (!actor.dof_index("x") || !actor.dof_index("y"))
+    throw std::invalid_argument("actor '" + w.actor + "' has no x and y DOFs to send anywhere");
+  if (!std::isfinite(w.x) || !std::isfinite(w.y) || !std::isfinite(w.z))
+    throw std::invalid_argument("the waypoint's position must be finite");
+  if (!finite_positive(w.tolerance))
+    throw std::invalid_argument("the waypoint's tolerance must be finite and > 0");
+  if (waypoints_.size() >= params_.limits.max_waypoints)
+    throw std::invalid_argument("there are already " + std::to_string(waypoints_.size()) +
+                                " intermediate targets, the most the blackboard keeps");
+  w.armed = waypoint_distance(w) > w.tolerance;
+  waypoints_.push_back(std::move(w));
+}
+
+std::size_t Blackboard::remove_waypoints(std::string_view actor, std::optional<std::size_t> index) {
+  std::size_t k = 0;
+  std::size_t removed = 0;
+  for (auto it = waypoints_.begin(); it != waypoints_.end();) {
+    if (!actor.empty() && it->actor != actor) {
+      ++it;
+      continue;
+    }
+    if (!index || k++ == *index) {
+      it = waypoints_.erase(it);
+      ++removed;
+    } else {
+      ++it;
+    }
+  }
+  return removed;
 }
 
 bool Blackboard::set_paused(std::string_view agent, bool paused) {
   const auto i = agent_index(agent);
   if (!i) return false;
   agents_[*i].paused = paused;
-  if (paused) answered_[*i] = false;
+  if (paused) {
+    answered_[*i] = false;
+    pending_waypoints_[*i].clear();
+  }
   return true;
 }
 
@@ -310,7 +398,10 @@ void Blackboard::set_deltas(double delta_pos, double delta_or) {
 void Blackboard::set_alive(std::size_t agent, bool alive) {
   assert(agent < agents_.size());
   alive_[agent] = alive;
-  if (!alive) answered_[agent] = false;
+  if (!alive) {
+    answered_[agent] = false;
+    pending_waypoints_[agent].clear();
+  }
 }
 
 void Blackboard::set_origin(std::size_t agent, std::string origin) {

@@ -32,8 +32,38 @@ void InProcessBus::Server::publish_state(const StateData& s) {
 }
 
 void InProcessBus::Server::publish_event(const EventData& e) {
-  std::lock_guard lock(bus_.mutex_);
-  bus_.events_.push_back(e);
+  {
+    std::lock_guard lock(bus_.mutex_);
+    bus_.events_.push_back(e);
+  }
+  bus_.to_agents_cv_.notify_all();
+}
+
+void InProcessBus::Server::publish_status(const SessionStatusData& s) {
+  {
+    std::lock_guard lock(bus_.mutex_);
+    bus_.status_ = s;
+  }
+  bus_.to_agents_cv_.notify_all();
+}
+
+std::optional<SessionStatusData> InProcessBus::status() const {
+  std::lock_guard lock(mutex_);
+  return status_;
+}
+
+std::optional<SessionStatusData> InProcessBus::Controller::status(Clock::time_point deadline) {
+  std::unique_lock lock(bus_.mutex_);
+  bus_.to_agents_cv_.wait_until(lock, deadline, [&] { return bus_.status_.has_value(); });
+  return bus_.status_;
+}
+
+std::optional<EventData> InProcessBus::Controller::next_event(Clock::time_point deadline) {
+  std::unique_lock lock(bus_.mutex_);
+  if (!bus_.to_agents_cv_.wait_until(lock, deadline,
+                                     [&] { return bus_.events_.size() > next_; }))
+    return std::nullopt;
+  return bus_.events_[next_++];
 }
 
 void InProcessBus::Server::receive(std::vector<ServerInput>& out, Clock::time_point deadline) {

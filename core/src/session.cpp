@@ -58,6 +58,52 @@ std::string_view to_string(EventKind k) {
       return "path-collision";
     case EventKind::AspectHeld:
       return "aspect-held";
+    case EventKind::WaypointAdded:
+      return "waypoint-added";
+    case EventKind::WaypointReached:
+      return "waypoint-reached";
+  }
+  return "?";
+}
+
+std::string_view to_string(ControlCommand c) {
+  switch (c) {
+    case ControlCommand::PauseAgent:
+      return "pause";
+    case ControlCommand::WorkAgent:
+      return "work";
+    case ControlCommand::SetRate:
+      return "rate";
+    case ControlCommand::SetDeltas:
+      return "deltas";
+    case ControlCommand::Start:
+      return "start";
+    case ControlCommand::Stop:
+      return "stop";
+    case ControlCommand::AddWaypoint:
+      return "add-target";
+    case ControlCommand::RemoveWaypoint:
+      return "remove-target";
+    case ControlCommand::MoveActor:
+      return "move";
+    case ControlCommand::Reset:
+      return "reset";
+    case ControlCommand::Invalid:
+      return "invalid";
+  }
+  return "?";
+}
+
+std::string_view to_string(SessionPhase p) {
+  switch (p) {
+    case SessionPhase::WaitingForAgents:
+      return "waiting for agents";
+    case SessionPhase::WaitingForStart:
+      return "waiting for start";
+    case SessionPhase::Running:
+      return "running";
+    case SessionPhase::Stopped:
+      return "stopped";
   }
   return "?";
 }
@@ -140,10 +186,15 @@ struct Session::Impl {
   std::optional<double> cone_radius;
   std::optional<std::size_t> x_dof, y_dof;  // the task actor's root position, for the report
   std::vector<GoalSample> goal_samples;      // a goal's distance at every tick, for the report
+  SessionPhase phase = SessionPhase::WaitingForAgents;
+  bool start_requested = false;  // a Start control arrived (with hold_for_start)
+  bool progress_reset = false;   // a control moved the mobile: the stall window starts over
+  Clock::time_point last_status{};
+  std::string result_text;
 
   explicit Impl(Session& session) : s(session), bb(session.blackboard_) {
     for (const auto& a : bb.agents())
-      reports.push_back(AgentReport{a.id, a.kind, "", a.rate, false, 0, 0, 0, 0});
+      reports.push_back(AgentReport{a.id, a.kind, "", a.rate, false, 0, 0, 0, 0, 0, 0.0, ""});
   }
 
   void log(const std::string& line) const {
@@ -151,11 +202,41 @@ struct Session::Impl {
   }
 
   void event(EventKind kind, const std::string& agent, const std::string& text,
-             double value = 0.0) {
-    EventData e{s.options_.session_id, bb.tick(), kind, agent, text, value};
+             double value = 0.0, const ControlData* answers = nullptr) {
+    EventData e{s.options_.session_id, bb.tick(), kind, agent, text, value, "", 0};
+    if (answers) {
+      e.issuer = answers->issuer;
+      e.command_id = answers->command_id;
+    }
     s.bus_.publish_event(e);
-    if (events.is_open())
-      events << e.tick << '\t' << to_string(kind) << '\t' << agent << '\t' << text << '\n';
+    if (events.is_open()) {
+      events << e.tick << '\t' << to_string(kind) << '\t' << agent << '\t' << text;
+      if (answers) events << '\t' << answers->issuer << '#' << answers->command_id;
+      events << '\n';
+    }
+  }
+
+  // The master agent window's table; at most every status_interval unless `now`.
+  void publish_status(bool now) {
+    if (!now && Clock::now() - last_status < to_duration(s.options_.status_interval)) return;
+    last_status = Clock::now();
+    SessionStatusData st;
+    st.session_id = s.options_.session_id;
+    st.scenario = s.scenario_.name;
+    st.tick = bb.tick();
+    st.phase = phase;
+    st.delta_pos = bb.delta_pos();
+    st.delta_or = bb.delta_or();
+    st.result = result_text;
+    for (std::size_t i = 0; i < bb.agents().size(); ++i) {
+      const AgentSpec& spec = bb.agents()[i];
+      const AgentReport& r = reports[i];
+      st.agents.push_back(AgentRow{spec.id, spec.kind, spec.actor, r.host, spec.rate, spec.paused,
+                                   bb.alive(i), r.contributions, r.last_tick, r.last_size, r.late,
+                                   r.message});
+    }
+    st.waypoints = bb.waypoints();
+    s.bus_.publish_status(st);
   }
 
   void open_results() {
@@ -208,8 +289,15 @@ struct Session::Impl {
             if (name == "cone_radius") cone_radius = value;
         latencies_us.push_back(static_cast<float>(
             std::chrono::duration<double, std::micro>(Clock::now() - state_published).count()));
-        if (!c->deltas.empty())
-          if (auto i = bb.agent_index(c->agent_id)) ++reports[*i].contributions;
+        if (!c->deltas.empty() || !c->waypoints.empty())
+          if (auto i = bb.agent_index(c->agent_id)) {
+            AgentReport& rep = reports[*i];
+            ++rep.contributions;
+            rep.last_tick = c->tick;
+            double sum = 0.0;
+            for (const auto& [name, value] : c->deltas) sum += value * value;
+            rep.last_size = std::sqrt(sum);
+          }
         return;
       }
       // Rate-limited: the first 5 of each reason, then every 1000th.
@@ -236,6 +324,14 @@ struct Session::Impl {
         return;
       }
       reports[*i].host = st.host;
+      if (st.message != reports[*i].message && st.health == AgentHealth::Working) {
+        // An agent's own news (the operator bridge's device lost or back): logged as it comes.
+        if (!st.message.empty())
+          log("  tick " + std::to_string(bb.tick()) + ": agent '" + st.agent_id + "': " +
+              st.message);
+        reports[*i].message = st.message;
+        publish_status(true);
+      }
       // An agent counts from the moment it has bound to the session (Working): before that
       // it may still be receiving the scene's geometry.
       if (st.health != AgentHealth::Working) return;
@@ -258,13 +354,27 @@ struct Session::Impl {
                                  st.host + " pid " + std::to_string(st.pid);
         log("  tick " + std::to_string(bb.tick()) + ": " + text);
         event(EventKind::AgentJoined, st.agent_id, text);
+        publish_status(true);
       }
     } else if (auto* gone = std::get_if<AgentGone>(&input)) {
       if (const auto i = bb.agent_index(gone->agent_id)) lose(*i, gone->why);
     } else if (auto* ctl = std::get_if<ControlData>(&input)) {
       if (ctl->command == ControlCommand::Stop) {
         stop_now = true;
-        event(EventKind::ControlApplied, "", "stop requested by " + ctl->issuer);
+        ++result.controls_applied;
+        log("  tick " + std::to_string(bb.tick()) + ": stop requested by " + ctl->issuer);
+        event(EventKind::ControlApplied, "", "stop requested by " + ctl->issuer, 0.0, ctl);
+      } else if (ctl->command == ControlCommand::Start && phase != SessionPhase::Running) {
+        // Nothing ticks yet, so there is no next tick to wait for.
+        if (phase == SessionPhase::WaitingForStart || s.options_.hold_for_start) {
+          start_requested = true;
+          ++result.controls_applied;
+          log("  start requested by " + ctl->issuer);
+          event(EventKind::ControlApplied, "", "start requested by " + ctl->issuer, 0.0, ctl);
+        } else {
+          ++result.controls_refused;
+          event(EventKind::ControlRefused, "", "the session is not held for a start", 0.0, ctl);
+        }
       } else {
         pending_controls.push_back(*ctl);  // applied at the next tick
       }
@@ -279,57 +389,155 @@ struct Session::Impl {
     const std::string text = "agent '" + bb.agents()[i].id + "' lost: " + why;
     log("  tick " + std::to_string(bb.tick()) + ": " + text);
     event(EventKind::AgentLost, bb.agents()[i].id, text);
+    publish_status(true);
+  }
+
+  // Applies one control to the database; returns what was done, or throws
+  // std::invalid_argument with the reason it is refused.
+  std::string apply(const ControlData& c) {
+    const Scenario& sc = s.scenario_;
+    auto actor_named = [&](const std::string& name) -> std::size_t {
+      if (name.empty()) {
+        // One actor, or the goal's / task's: the one a user means without naming it.
+        if (bb.model().actors.size() == 1) return 0;
+        const std::string main = sc.goal ? sc.goal->actor
+                                 : sc.visibility ? sc.visibility->actor
+                                                 : std::string();
+        if (const auto a = bb.model().actor_index(main)) return *a;
+        throw std::invalid_argument("name the actor (the scenario has several)");
+      }
+      const auto a = bb.model().actor_index(name);
+      if (!a) {
+        std::string known;
+        for (const auto& actor : bb.model().actors) known += " " + actor.name;
+        throw std::invalid_argument("unknown actor '" + name + "' (the scenario has:" + known +
+                                    ")");
+      }
+      return *a;
+    };
+    auto unknown_agent = [&] {
+      std::string known;
+      for (const auto& a : bb.agents()) known += " " + a.id;
+      return std::invalid_argument("unknown agent '" + c.agent_id + "' (the session has:" + known +
+                                   ")");
+    };
+    switch (c.command) {
+      case ControlCommand::PauseAgent:
+      case ControlCommand::WorkAgent: {
+        const bool pause = c.command == ControlCommand::PauseAgent;
+        if (!bb.set_paused(c.agent_id, pause)) throw unknown_agent();
+        return std::string(pause ? "paused" : "resumed") + " agent '" + c.agent_id + "'";
+      }
+      case ControlCommand::SetRate:
+        if (!bb.agent_index(c.agent_id)) throw unknown_agent();
+        if (c.rate == 0) throw std::invalid_argument("a rate must be >= 1 (a period in ticks)");
+        bb.set_rate(c.agent_id, c.rate);
+        reports[*bb.agent_index(c.agent_id)].rate = c.rate;
+        return "rate of '" + c.agent_id + "' set to " + std::to_string(c.rate);
+      case ControlCommand::SetDeltas: {
+        bb.set_deltas(c.delta_pos, c.delta_or);
+        std::ostringstream os;
+        os << "delta_pos " << c.delta_pos << " m, delta_or " << c.delta_or * 180 / std::numbers::pi
+           << " deg";
+        return os.str();
+      }
+      case ControlCommand::AddWaypoint: {
+        Waypoint w;
+        w.actor = bb.model().actors[actor_named(c.actor)].name;
+        if (!c.target.empty()) {
+          const auto t = bb.model().target_index(c.target);
+          if (!t) throw std::invalid_argument("unknown target '" + c.target + "'");
+          const Target& target = bb.model().targets[*t];
+          w.x = target.x;
+          w.y = target.y;
+          w.z = target.z;
+          w.label = c.target;
+        } else {
+          if (c.values.size() < 2 || c.values.size() > 3)
+            throw std::invalid_argument("an intermediate target needs x y [z] or a target name");
+          w.x = c.values[0];
+          w.y = c.values[1];
+          w.z = c.values.size() > 2 ? c.values[2] : 0.0;
+          w.label = c.issuer;
+        }
+        w.tolerance = c.tolerance != 0.0 ? c.tolerance
+                      : sc.goal          ? sc.goal->tolerance
+                                         : 0.05;
+        bb.add_waypoint(w);
+        progress_reset = true;
+        std::ostringstream os;
+        os << "intermediate target for '" << w.actor << "' at (" << w.x << ", " << w.y << ", "
+           << w.z << ") within " << w.tolerance << " m";
+        event(EventKind::WaypointAdded, c.agent_id, os.str());
+        return os.str();
+      }
+      case ControlCommand::RemoveWaypoint: {
+        std::string actor;
+        if (!c.actor.empty()) actor = bb.model().actors[actor_named(c.actor)].name;
+        std::optional<std::size_t> index;
+        if (c.index >= 0) index = static_cast<std::size_t>(c.index);
+        const auto n = bb.remove_waypoints(actor, index);
+        if (n == 0)
+          throw std::invalid_argument(index ? "no intermediate target " + std::to_string(*index) +
+                                                  (actor.empty() ? "" : " for '" + actor + "'")
+                                            : "no intermediate target to remove");
+        progress_reset = true;
+        return "removed " + std::to_string(n) + " intermediate target" + (n > 1 ? "s" : "");
+      }
+      case ControlCommand::MoveActor: {
+        const std::size_t a = actor_named(c.actor);
+        const Actor& actor = bb.model().actors[a];
+        if (c.dofs.empty() || c.dofs.size() != c.values.size())
+          throw std::invalid_argument("move needs DOF=VALUE pairs");
+        Configuration q = bb.configuration();
+        std::string done = "moved '" + actor.name + "':";
+        for (std::size_t k = 0; k < c.dofs.size(); ++k) {
+          const auto d = actor.dof_index(c.dofs[k]);
+          if (!d) throw std::invalid_argument("actor '" + actor.name + "' has no DOF '" +
+                                              c.dofs[k] + "'");
+          if (!std::isfinite(c.values[k]))
+            throw std::invalid_argument("the value of '" + c.dofs[k] + "' is not finite");
+          q[a][*d] = c.values[k];
+          std::ostringstream os;
+          os << " " << c.dofs[k] << "=" << c.values[k];
+          done += os.str();
+        }
+        bb.set_configuration(std::move(q));
+        progress_reset = true;
+        return done;
+      }
+      case ControlCommand::Reset:
+        bb.set_configuration(sc.start);
+        bb.remove_waypoints("", std::nullopt);
+        progress_reset = true;
+        return "reset to the start configuration";
+      case ControlCommand::Start:
+        throw std::invalid_argument("the session is already running");
+      case ControlCommand::Stop:
+        return "stop";  // handled on receipt
+      case ControlCommand::Invalid:
+        break;
+    }
+    throw std::invalid_argument("unknown control command");
   }
 
   void apply_controls() {
+    if (pending_controls.empty()) return;
     for (const auto& c : pending_controls) {
-      std::string error;
-      std::string done;
       try {
-        switch (c.command) {
-          case ControlCommand::PauseAgent:
-          case ControlCommand::WorkAgent: {
-            const bool pause = c.command == ControlCommand::PauseAgent;
-            if (!bb.set_paused(c.agent_id, pause))
-              error = "unknown agent '" + c.agent_id + "'";
-            else
-              done = std::string(pause ? "paused" : "resumed") + " agent '" + c.agent_id + "'";
-            break;
-          }
-          case ControlCommand::SetRate:
-            if (!bb.set_rate(c.agent_id, c.rate)) {
-              error = "unknown agent '" + c.agent_id + "'";
-            } else {
-              done = "rate of '" + c.agent_id + "' set to " + std::to_string(c.rate);
-              reports[*bb.agent_index(c.agent_id)].rate = c.rate;
-            }
-            break;
-          case ControlCommand::SetDeltas:
-            bb.set_deltas(c.delta_pos, c.delta_or);
-            done = "delta_pos/delta_or set";
-            break;
-          case ControlCommand::Start:
-            error = "the session is already running";
-            break;
-          case ControlCommand::Stop:
-            break;
-          case ControlCommand::Invalid:
-            error = "unknown control command";
-            break;
-        }
-      } catch (const std::invalid_argument& e) {
-        error = e.what();
-      }
-      if (error.empty()) {
+        const std::string done = apply(c);
+        ++result.controls_applied;
         log("  tick " + std::to_string(bb.tick()) + ": " + done + " (by " + c.issuer + ")");
-        event(EventKind::ControlApplied, c.agent_id, done);
-      } else {
-        log("  tick " + std::to_string(bb.tick()) + ": refused control from " + c.issuer + ": " +
-            error);
-        event(EventKind::ControlRefused, c.agent_id, error);
+        event(EventKind::ControlApplied, c.agent_id, done, 0.0, &c);
+      } catch (const std::invalid_argument& e) {
+        ++result.controls_refused;
+        log("  tick " + std::to_string(bb.tick()) + ": refused " +
+            std::string(to_string(c.command)) + " from " + c.issuer + ": " + e.what());
+        event(EventKind::ControlRefused, c.agent_id, e.what(), 0.0, &c);
       }
     }
     pending_controls.clear();
+    publish_status(true);
   }
 
   // The state to publish, rebuilt in place every tick (its buffers are reused).
@@ -348,6 +556,7 @@ struct Session::Impl {
     st.delta_pos = bb.delta_pos();
     st.delta_or = bb.delta_or();
     st.running = running;
+    st.waypoints = bb.waypoints();
     return st;
   }
 
@@ -370,8 +579,10 @@ struct Session::Impl {
       if (now >= deadline) break;
       // Wake at least every 100 ms to notice a stop request.
       inputs.clear();
-      s.bus_.receive(inputs, std::min(deadline, now + std::chrono::milliseconds(100)));
+      s.bus_.receive(inputs, std::min({deadline, now + std::chrono::milliseconds(100),
+                                       last_status + to_duration(s.options_.status_interval)}));
       for (auto& in : inputs) handle(in);
+      publish_status(false);
     }
   }
 
@@ -402,12 +613,24 @@ struct Session::Impl {
       }
       if (!any_alive() && !stop.load() && !stop_now) return finish(StopReason::NoAgents, started);
     }
+    if (s.options_.hold_for_start && !start_requested) {
+      phase = SessionPhase::WaitingForStart;
+      publish_status(true);
+      log("waiting for a start command (dmu-ctl start)...");
+      receive_until(Clock::time_point::max(), stop, [&] { return start_requested; });
+      if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
+    }
+    phase = SessionPhase::Running;
+    publish_status(true);
     event(EventKind::SessionStarted, "", "scenario " + sc.name);
     log("session started");
 
     std::optional<double> best;
     std::uint64_t best_tick = 0;
+    // While an intermediate target is active, progress is the way to it: a detour the operator
+    // asked for is not a stall.
     auto progress = [&](double distance) {
+      if (!bb.waypoints().empty()) distance = bb.waypoint_distance(bb.waypoints().front());
       if (!best || distance < *best - sc.stop.stall_epsilon) {
         best = distance;
         best_tick = bb.tick();
@@ -484,6 +707,14 @@ struct Session::Impl {
         }
       }
       apply_controls();
+      if (progress_reset) {
+        // The operator moved things: progress is measured afresh from here.
+        best.reset();
+        best_tick = bb.tick();
+        previous = bb.configuration();
+        unchanged_since = bb.tick();
+        progress_reset = false;
+      }
       const StateData& st = state(true);
       state_published = Clock::now();
       s.bus_.publish_state(st);
@@ -532,6 +763,25 @@ struct Session::Impl {
           event(EventKind::AspectHeld, "", text, static_cast<double>(n));
         }
       }
+      for (const auto& w : report.waypoints_added) {
+        std::ostringstream os;
+        os << "tick " << report.tick << ": intermediate target for '" << w.actor << "' at ("
+           << w.x << ", " << w.y << ", " << w.z << ") placed by " << w.label;
+        log("  " + os.str());
+        event(EventKind::WaypointAdded, "", os.str());
+        progress_reset = true;
+      }
+      for (const auto& w : report.waypoints_reached) {
+        ++result.waypoints_reached;
+        std::ostringstream os;
+        os << "tick " << report.tick << ": '" << w.actor << "' reached its intermediate target ("
+           << w.x << ", " << w.y << ", " << w.z << ")";
+        log("  " + os.str());
+        event(EventKind::WaypointReached, "", os.str());
+        progress_reset = true;
+      }
+      if (!report.waypoints_added.empty() || !report.waypoints_reached.empty())
+        publish_status(true);
       // Its row is written once the next state is out, while the agents compute: the file
       // stays off the lockstep critical path.
       row_contributors = report.contributors;
@@ -657,6 +907,9 @@ struct Session::Impl {
     }
     s.bus_.publish_state(state(false));
     event(EventKind::SessionStopped, "", std::string(to_string(reason)));
+    phase = SessionPhase::Stopped;
+    result_text = std::string(to_string(reason));
+    publish_status(true);
     trajectory.flush();
     events.flush();
     if (!s.options_.results_dir.empty()) {

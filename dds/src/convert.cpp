@@ -206,6 +206,31 @@ bool assemble_geometry(const msg::SceneDescription& m,
   return true;
 }
 
+namespace {
+
+void fill_waypoints(const std::vector<Waypoint>& in, std::vector<msg::Waypoint>& out) {
+  out.resize(in.size());
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    out[i].actor(in[i].actor);
+    out[i].x(in[i].x);
+    out[i].y(in[i].y);
+    out[i].z(in[i].z);
+    out[i].tolerance(in[i].tolerance);
+    out[i].label(in[i].label);
+    out[i].armed(in[i].armed);
+  }
+}
+
+std::vector<Waypoint> waypoints_from(const std::vector<msg::Waypoint>& in) {
+  std::vector<Waypoint> out;
+  out.reserve(in.size());
+  for (const auto& w : in)
+    out.push_back(Waypoint{w.actor(), w.x(), w.y(), w.z(), w.tolerance(), w.label(), w.armed()});
+  return out;
+}
+
+}  // namespace
+
 msg::SceneState to_msg(const StateData& s) {
   msg::SceneState m;
   fill_msg(s, m);
@@ -222,6 +247,7 @@ void fill_msg(const StateData& s, msg::SceneState& m) {
   m.delta_pos(s.delta_pos);
   m.delta_or(s.delta_or);
   m.running(s.running);
+  fill_waypoints(s.waypoints, m.waypoints());
 }
 
 StateData from_msg(const msg::SceneState& m) {
@@ -234,6 +260,7 @@ StateData from_msg(const msg::SceneState& m) {
   s.delta_pos = m.delta_pos();
   s.delta_or = m.delta_or();
   s.running = m.running();
+  s.waypoints = waypoints_from(m.waypoints());
   return s;
 }
 
@@ -253,6 +280,7 @@ msg::Contribution to_msg(const Contribution& c) {
     m.diagnostics()[i].name(c.diagnostics[i].first);
     m.diagnostics()[i].value(c.diagnostics[i].second);
   }
+  fill_waypoints(c.waypoints, m.waypoints());
   return m;
 }
 
@@ -266,6 +294,7 @@ Contribution from_msg(const msg::Contribution& m) {
   for (const auto& d : m.deltas()) c.deltas.emplace_back(d.dof(), d.delta());
   c.diagnostics.reserve(m.diagnostics().size());
   for (const auto& d : m.diagnostics()) c.diagnostics.emplace_back(d.name(), d.value());
+  c.waypoints = waypoints_from(m.waypoints());
   return c;
 }
 
@@ -300,6 +329,12 @@ msg::Control to_msg(const ControlData& c) {
   m.rate(c.rate);
   m.delta_pos(c.delta_pos);
   m.delta_or(c.delta_or);
+  m.actor(c.actor);
+  m.target(c.target);
+  m.dofs(c.dofs);
+  m.values(c.values);
+  m.tolerance(c.tolerance);
+  m.index(c.index);
   return m;
 }
 
@@ -308,11 +343,19 @@ ControlData from_msg(const msg::Control& m) {
   c.issuer = m.issuer();
   c.command_id = m.command_id();
   const auto cmd = static_cast<std::uint32_t>(m.command());
-  c.command = cmd <= 5 ? static_cast<ControlCommand>(cmd) : ControlCommand::Invalid;
+  c.command = cmd < static_cast<std::uint32_t>(ControlCommand::Invalid)
+                  ? static_cast<ControlCommand>(cmd)
+                  : ControlCommand::Invalid;
   c.agent_id = m.agent_id();
   c.rate = m.rate();
   c.delta_pos = m.delta_pos();
   c.delta_or = m.delta_or();
+  c.actor = m.actor();
+  c.target = m.target();
+  c.dofs = m.dofs();
+  c.values = m.values();
+  c.tolerance = m.tolerance();
+  c.index = m.index();
   return c;
 }
 
@@ -324,12 +367,63 @@ msg::Event to_msg(const EventData& e) {
   m.agent_id(e.agent_id);
   m.text(e.text);
   m.value(e.value);
+  m.issuer(e.issuer);
+  m.command_id(e.command_id);
   return m;
 }
 
 EventData from_msg(const msg::Event& m) {
-  return EventData{m.session_id(), m.tick(), static_cast<EventKind>(m.kind()),
-                   m.agent_id(),   m.text(), m.value()};
+  return EventData{m.session_id(), m.tick(),   static_cast<EventKind>(m.kind()),
+                   m.agent_id(),   m.text(),   m.value(),
+                   m.issuer(),     m.command_id()};
+}
+
+msg::SessionStatus to_msg(const SessionStatusData& s) {
+  msg::SessionStatus m;
+  m.session_id(s.session_id);
+  m.scenario(s.scenario);
+  m.tick(s.tick);
+  m.phase(static_cast<msg::SessionPhase>(s.phase));
+  m.delta_pos(s.delta_pos);
+  m.delta_or(s.delta_or);
+  m.agents().resize(s.agents.size());
+  for (std::size_t i = 0; i < s.agents.size(); ++i) {
+    const AgentRow& a = s.agents[i];
+    msg::AgentRow& r = m.agents()[i];
+    r.id(a.id);
+    r.kind(a.kind);
+    r.actor(a.actor);
+    r.host(a.host);
+    r.rate(a.rate);
+    r.paused(a.paused);
+    r.alive(a.alive);
+    r.contributions(a.contributions);
+    r.last_tick(a.last_tick);
+    r.last_size(a.last_size);
+    r.late(a.late);
+    r.message(a.message);
+  }
+  fill_waypoints(s.waypoints, m.waypoints());
+  m.result(s.result);
+  return m;
+}
+
+SessionStatusData from_msg(const msg::SessionStatus& m) {
+  SessionStatusData s;
+  s.session_id = m.session_id();
+  s.scenario = m.scenario();
+  s.tick = m.tick();
+  const auto phase = static_cast<std::uint32_t>(m.phase());
+  s.phase = phase <= 3 ? static_cast<SessionPhase>(phase) : SessionPhase::Stopped;
+  s.delta_pos = m.delta_pos();
+  s.delta_or = m.delta_or();
+  for (const auto& r : m.agents())
+    s.agents.push_back(AgentRow{r.id(), r.kind(), r.actor(), r.host(), r.rate(), r.paused(),
+                                r.alive(), r.contributions(), r.last_tick(), r.last_size(),
+                                r.late(), r.message()});
+  s.waypoints = waypoints_from(m.waypoints());
+  s.result = m.result();
+  return s;
 }
 
 }  // namespace dmu::dds

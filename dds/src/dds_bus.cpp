@@ -60,6 +60,7 @@ constexpr const char* kStatusTopic = "dmu/agent_status";
 constexpr const char* kControlTopic = "dmu/control";
 constexpr const char* kEventTopic = "dmu/events";
 constexpr const char* kGeometryTopic = "dmu/geometry";
+constexpr const char* kSessionStatusTopic = "dmu/session_status";
 
 // A dead process must be noticed in about a second (Fast DDS defaults: 20 s).
 // The agent-status writer uses MANUAL_BY_TOPIC liveliness, asserted by a thread of the agent's
@@ -255,6 +256,7 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
   fdds::DataWriter* state_writer = nullptr;
   fdds::DataWriter* event_writer = nullptr;
   fdds::DataWriter* geometry_writer = nullptr;
+  fdds::DataWriter* session_status_writer = nullptr;
   fdds::DataReader* contribution_reader = nullptr;
   fdds::DataReader* status_reader = nullptr;
   fdds::DataReader* control_reader = nullptr;
@@ -291,6 +293,7 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
     const Duration_t grace{1, 0};
     state_writer->wait_for_acknowledgments(grace);
     event_writer->wait_for_acknowledgments(grace);
+    session_status_writer->wait_for_acknowledgments(grace);
     node.close();
   }
 
@@ -303,6 +306,9 @@ struct DdsServerBus::Impl : fdds::DataReaderListener {
                                writer_qos(Durability::Volatile, 256));
     geometry_writer = node.writer(node.topic<msg::GeometryChunkPubSubType>(kGeometryTopic),
                                   geometry_writer_qos());
+    session_status_writer =
+        node.writer(node.topic<msg::SessionStatusPubSubType>(kSessionStatusTopic),
+                    writer_qos(Durability::TransientLocal, 1));
     contribution_reader = node.reader(node.topic<msg::ContributionPubSubType>(kContributionTopic),
                                       reader_qos(Durability::TransientLocal, 4), this);
     status_reader = node.reader(node.topic<msg::AgentStatusPubSubType>(kStatusTopic),
@@ -429,6 +435,11 @@ void DdsServerBus::publish_state(const StateData& s) {
 void DdsServerBus::publish_event(const EventData& e) {
   auto m = to_msg(e);
   impl_->event_writer->write(&m);
+}
+
+void DdsServerBus::publish_status(const SessionStatusData& s) {
+  auto m = to_msg(s);
+  impl_->session_status_writer->write(&m);
 }
 
 void DdsServerBus::receive(std::vector<ServerInput>& out, Clock::time_point deadline) {
@@ -584,6 +595,95 @@ std::optional<StateData> DdsAgentBus::next_state(const std::optional<StateData>&
   };
   if (!impl_->cv.wait_until(lock, deadline, newer)) return std::nullopt;
   return impl_->state;
+}
+
+// ---------------------------------------------------------------- control side
+
+struct DdsControlBus::Impl : fdds::DataReaderListener {
+  Node node;
+  fdds::DataWriter* control_writer = nullptr;
+  fdds::DataReader* session_status_reader = nullptr;
+  fdds::DataReader* event_reader = nullptr;
+
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::optional<SessionStatusData> status;
+  std::deque<EventData> events;
+
+  ~Impl() override { node.close(); }
+
+  explicit Impl(const DdsOptions& o) : node(o) {
+    control_writer = node.writer(node.topic<msg::ControlPubSubType>(kControlTopic),
+                                 writer_qos(Durability::Volatile, 64));
+    session_status_reader =
+        node.reader(node.topic<msg::SessionStatusPubSubType>(kSessionStatusTopic),
+                    reader_qos(Durability::TransientLocal, 1), this);
+    event_reader = node.reader(node.topic<msg::EventPubSubType>(kEventTopic),
+                               reader_qos(Durability::Volatile, 256), this);
+    node.enable_readers();
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    if (reader == session_status_reader) {
+      take_all<msg::SessionStatus>(reader, [&](const msg::SessionStatus& m,
+                                               const fdds::SampleInfo&) {
+        auto st = from_msg(m);
+        std::lock_guard lock(mutex);
+        status = std::move(st);
+      });
+    } else if (reader == event_reader) {
+      take_all<msg::Event>(reader, [&](const msg::Event& m, const fdds::SampleInfo&) {
+        auto e = from_msg(m);
+        std::lock_guard lock(mutex);
+        events.push_back(std::move(e));
+        if (events.size() > 4096) events.pop_front();  // nobody reading: keep the newest
+      });
+    }
+    cv.notify_all();
+  }
+};
+
+DdsControlBus::DdsControlBus(const DdsOptions& options) {
+  DdsOptions o = options;
+  if (o.participant_name == "dmu") o.participant_name = "dmu-ctl";
+  impl_ = std::make_unique<Impl>(o);
+}
+DdsControlBus::~DdsControlBus() = default;
+
+bool DdsControlBus::connected(Clock::time_point deadline) {
+  // Control is VOLATILE: a command written before the blackboard's reader has matched is lost.
+  // The session status (TRANSIENT_LOCAL) says a blackboard is there; the match says it hears us.
+  while (true) {
+    fdds::PublicationMatchedStatus matched;
+    impl_->control_writer->get_publication_matched_status(matched);
+    {
+      std::lock_guard lock(impl_->mutex);
+      if (matched.current_count > 0 && impl_->status) return true;
+    }
+    if (Clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+void DdsControlBus::send(const ControlData& c) {
+  auto m = to_msg(c);
+  if (!impl_->control_writer->write(&m))
+    throw std::runtime_error("cannot publish the control command");
+}
+
+std::optional<SessionStatusData> DdsControlBus::status(Clock::time_point deadline) {
+  std::unique_lock lock(impl_->mutex);
+  impl_->cv.wait_until(lock, deadline, [&] { return impl_->status.has_value(); });
+  return impl_->status;
+}
+
+std::optional<EventData> DdsControlBus::next_event(Clock::time_point deadline) {
+  std::unique_lock lock(impl_->mutex);
+  if (!impl_->cv.wait_until(lock, deadline, [&] { return !impl_->events.empty(); }))
+    return std::nullopt;
+  EventData e = std::move(impl_->events.front());
+  impl_->events.pop_front();
+  return e;
 }
 
 }  // namespace dmu::dds

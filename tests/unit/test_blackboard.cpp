@@ -42,7 +42,7 @@ class BlackboardTest : public ::testing::Test {
   static Contribution contrib(std::string agent, std::uint64_t tick,
                               std::vector<std::pair<std::string, double>> deltas,
                               std::string actor = "mobile") {
-    return Contribution{std::move(agent), "s1", tick, std::move(actor), std::move(deltas), {}, ""};
+    return Contribution{std::move(agent), "s1", tick, std::move(actor), std::move(deltas), {}, "", {}};
   }
 };
 
@@ -168,7 +168,7 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
   const double inf = std::numeric_limits<double>::infinity();
   auto nothing = [](Blackboard&) {};
   auto base = [](std::vector<std::pair<std::string, double>> d) {
-    return Contribution{"a", "s1", 1, "mobile", std::move(d), {}, ""};
+    return Contribution{"a", "s1", 1, "mobile", std::move(d), {}, "", {}};
   };
   std::vector<RefusalCase> cases;
   cases.push_back({"NaN delta", Refusal::NonFinite, nothing, base({{"x", nan}})});
@@ -189,11 +189,11 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
     cases.push_back({"wrong session", Refusal::WrongSession, nothing, c});
   }
   cases.push_back({"wrong actor", Refusal::WrongActor, nothing,
-                   Contribution{"a", "s1", 1, "other", {{"z", 1}}, {}, ""}});
+                   Contribution{"a", "s1", 1, "other", {{"z", 1}}, {}, "", {}}});
   cases.push_back({"unknown DOF", Refusal::UnknownDof, nothing, base({{"w", 1}})});
   cases.push_back({"duplicate DOF", Refusal::DuplicateDof, nothing, base({{"x", 1}, {"x", 2}})});
   cases.push_back({"forbidden DOF", Refusal::ForbiddenDof, nothing,
-                   Contribution{"b", "s1", 1, "mobile", {{"x", 1}}, {}, ""}});
+                   Contribution{"b", "s1", 1, "mobile", {{"x", 1}}, {}, "", {}}});
   {
     auto c = base({{"x", 1}});
     c.tick = 0;
@@ -216,7 +216,7 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
   cases.push_back({"paused", Refusal::Paused, [](Blackboard& bb) { bb.set_paused("a", true); },
                    base({{"x", 1}})});
   cases.push_back({"not due", Refusal::NotDue, nothing,
-                   Contribution{"c", "s1", 1, "mobile", {{"x", 1}}, {}, ""}});
+                   Contribution{"c", "s1", 1, "mobile", {{"x", 1}}, {}, "", {}}});
   cases.push_back({"duplicate", Refusal::Duplicate,
                    [&](Blackboard& bb) {
                      ASSERT_TRUE(bb.submit(base({{"y", 1}})).accepted());

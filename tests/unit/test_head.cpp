@@ -41,8 +41,8 @@ Contribution run(const Scenario& s, int ticks, Configuration* final_q = nullptr)
   bb.set_alive(0, true);
   Contribution last;
   for (int k = 0; k < ticks; ++k) {
-    StateData st{"s", bb.tick(), bb.configuration(), {0}, bb.delta_pos(), bb.delta_or(), true};
-    Contribution c{"cone", "s", bb.tick(), "manikin", {}, {}, ""};
+    StateData st{"s", bb.tick(), bb.configuration(), {0}, bb.delta_pos(), bb.delta_or(), true, {}};
+    Contribution c{"cone", "s", bb.tick(), "manikin", {}, {}, "", {}};
     agent->compute(st, c);
     EXPECT_TRUE(bb.submit(c).accepted());
     bb.step();
@@ -56,7 +56,7 @@ TEST(HeadAgent, TargetStraightAheadNeedsNothing) {
   const auto s = scene("[0, 3, 1.64268]");
   const auto d = describe(s, "s");
   auto agent = make_agent(d, 0);
-  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true};
+  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true, {}};
   Contribution c;
   agent->compute(st, c);
   EXPECT_TRUE(c.deltas.empty());
@@ -67,7 +67,7 @@ TEST(HeadAgent, TurnsUpAndLeftTowardATargetUpAndLeft) {
   const auto s = scene("[-1.5, 3, 2.4]");
   const auto d = describe(s, "s");
   auto agent = make_agent(d, 0);
-  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true};
+  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true, {}};
   Contribution c;
   agent->compute(st, c);
   EXPECT_LT(delta(c, "head_flexion"), 0.0);   // extension: look up
@@ -104,7 +104,7 @@ TEST(HeadAgent, AtALimitTheBlockedJointGetsNothing) {
   s.start[0][rotation] = m.dofs[rotation].upper;
   const auto d = describe(s, "s");
   auto agent = make_agent(d, 0);
-  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true};
+  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true, {}};
   Contribution c;
   agent->compute(st, c);
   EXPECT_EQ(delta(c, "head_rotation"), 0.0);

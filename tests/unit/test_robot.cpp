@@ -94,7 +94,7 @@ TEST(IkAgent, ActsOnlyWithinReachAndUntilTheGoal) {
   std::size_t arm = 0;
   while (d.agents[arm].kind != "ik") ++arm;
   auto agent = make_agent(d, arm);
-  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true};
+  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true, {}};
   Contribution far;
   agent->compute(st, far);  // the cart at its start, 2.6 m from the wall
   EXPECT_EQ(test::diagnostic(far, "out_of_reach"), 1.0);
@@ -140,7 +140,7 @@ TEST(AspectGuard, TheBlackboardHoldsTheChainAtItsAspectsBorder) {
   ASSERT_LT(bb.configuration()[0][elbow], 0.0);
   std::size_t held = 0;
   for (int tick = 0; tick < 400; ++tick) {
-    Contribution c{"push", "s", bb.tick(), "robot", {{"elbow", 1.0}}, {}, ""};
+    Contribution c{"push", "s", bb.tick(), "robot", {{"elbow", 1.0}}, {}, "", {}};
     const auto r = bb.submit(c);
     ASSERT_TRUE(r.accepted()) << r.detail;
     held += bb.step().aspect_held.size();

@@ -70,7 +70,7 @@ agents:
 TEST(VisibilityAgent, PushesTheTrunkOutOfTheOcclusion) {
   const Scenario s = scene();
   auto agent = make_agent(describe(s, "s"), 0);
-  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true};
+  StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true, {}};
   Contribution c;
   agent->compute(st, c);
   EXPECT_GT(diagnostic(c, "cone_length"), 0.0);

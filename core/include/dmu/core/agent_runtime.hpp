@@ -5,9 +5,12 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <ostream>
 #include <string>
 
+#include "dmu/core/agents.hpp"
 #include "dmu/core/bus.hpp"
 
 namespace dmu {
@@ -19,6 +22,11 @@ struct AgentOptions {
   std::uint32_t pid = 0;
   bool exit_when_session_stops = true;
   std::ostream* log = nullptr;  // progress and errors; nullptr: silent
+  // Builds the algorithm for a session (default: make_agent); the operator bridge gives its
+  // own. May throw AgentConfigError.
+  std::function<std::unique_ptr<AgentAlgorithm>(const SessionDescription&, std::size_t)> make;
+  // Called after every contribution is published (the operator bridge stops a finished replay).
+  std::function<void(const StateData&, const Contribution&)> after_publish;
 };
 
 struct AgentRunStats {

@@ -21,6 +21,9 @@ class AgentAlgorithm {
   // Fills out.deltas (a direction; the blackboard normalises it) and out.diagnostics.
   // Leaving deltas empty means "nothing to do" — still an answer in lockstep.
   virtual void compute(const StateData& state, Contribution& out) = 0;
+  // What the agent wants the blackboard to log about itself (its status message); the runtime
+  // announces a change after compute().
+  virtual std::string status_message() const { return {}; }
 };
 
 // Bad agent parameters in a scenario, or an agent that does not fit its actor.
@@ -40,8 +43,11 @@ std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description
 // (-sin θ, cos θ)) toward the target's floor projection and moves x, y toward it. Acts only
 // on the DOFs it may drive among x, y and theta; each part stops once within its dead band
 // (default Δpos/2 and Δor/2), where a normalised step would only overshoot.
+// An intermediate target in the state (Waypoint, placed by the operator or dmu-ctl) comes first:
+// while the actor has one, it is the goal, without stand-off.
 struct AttractionParams {
   std::size_t actor = 0;
+  std::string actor_name;
   std::optional<std::size_t> x, y, z, theta;  // DOF indices the agent drives
   std::string heading = "theta";              // the heading DOF's name: theta or yaw
   double target_x = 0.0, target_y = 0.0, target_z = 0.0;

@@ -17,6 +17,21 @@
 
 namespace dmu {
 
+// An intermediate target (paper §IV: the operator "gives to the MAS intermediate targets that
+// will lead to a valid solution"): the attraction goal of its actor until the actor's position
+// (x, y, and z where the actor has it) comes within `tolerance` of it. Kept in the database, in
+// order; an actor's first one is its active one.
+struct Waypoint {
+  std::string actor;
+  double x = 0.0, y = 0.0, z = 0.0;
+  double tolerance = 0.05;  // metres
+  std::string label;        // who placed it, or the scenario target it copies
+  // A waypoint placed where the actor stands counts only once the actor has been away from it
+  // (farther than the tolerance): one cannot arrive where one already is.
+  bool armed = true;
+  friend bool operator==(const Waypoint&, const Waypoint&) = default;
+};
+
 struct Contribution {
   std::string agent_id;
   std::string session_id;
@@ -27,6 +42,10 @@ struct Contribution {
   // Which process sent it, as the transport identifies it (empty: unknown). Set on receipt,
   // never taken from the message.
   std::string origin;
+  // Intermediate targets for the agent's actor, appended when the contribution is applied
+  // (actor and armed are the blackboard's to set). The operator's button places them: riding
+  // with the contribution, they take effect at the same tick in every lockstep run.
+  std::vector<Waypoint> waypoints;
 };
 
 enum class Refusal : std::uint8_t {
@@ -54,6 +73,7 @@ struct Limits {
   std::size_t max_deltas = 64;
   std::size_t max_diagnostics = 64;
   std::size_t max_name_length = 128;
+  std::size_t max_waypoints = 64;  // in the database, and per contribution
 };
 
 // A serial chain whose aspect (the sign of its Jacobian's determinant, ik.hpp) the database
@@ -84,6 +104,8 @@ struct StepReport {
   std::vector<std::size_t> contributors;  // agent indices, in id order
   bool clamped = false;                   // some DOF hit a limit
   std::vector<std::size_t> aspect_held;   // guards (indices) whose chain kept its joints
+  std::vector<Waypoint> waypoints_reached;  // removed from the database at this tick
+  std::vector<Waypoint> waypoints_added;    // placed by the tick's contributions
 };
 
 class Blackboard {
@@ -125,6 +147,17 @@ class Blackboard {
   // Replaces the configuration (operator "move the mobile", resume); clamps to limits.
   void set_configuration(Configuration q);
 
+  // Intermediate targets. add_waypoint throws std::invalid_argument for an unknown actor, one
+  // without x and y, a non-finite position, a tolerance that is not > 0, or a full list; it
+  // arms the waypoint unless the actor stands within its tolerance.
+  const std::vector<Waypoint>& waypoints() const { return waypoints_; }
+  void add_waypoint(Waypoint w);
+  // Removes the actor's index-th waypoint (in its own order), or all of them when `index` is
+  // empty (every actor's when `actor` is empty too). Returns how many went.
+  std::size_t remove_waypoints(std::string_view actor, std::optional<std::size_t> index);
+  // Distance from the actor's position to the waypoint, in the DOFs the actor has.
+  double waypoint_distance(const Waypoint& w) const;
+
   const std::array<std::uint64_t, kRefusalCount>& refusal_counts() const { return refusals_; }
   std::uint64_t refusal_count(Refusal r) const { return refusals_[static_cast<std::size_t>(r)]; }
   std::uint64_t accepted_count() const { return accepted_; }
@@ -148,6 +181,8 @@ class Blackboard {
   std::vector<bool> seen_;                        // scratch for submit()
   std::vector<std::size_t> index_;                // scratch for submit(): the DOF of each delta
   std::vector<std::vector<double>> held_before_;  // scratch for step(): guarded actors' q
+  std::vector<Waypoint> waypoints_;
+  std::vector<std::vector<Waypoint>> pending_waypoints_;  // per agent, with its answer
   BlackboardParams params_;
   std::uint64_t tick_ = 0;
   std::array<std::uint64_t, kRefusalCount> refusals_{};

@@ -18,6 +18,7 @@ class InProcessBus {
     void publish_description(const SessionDescription& d) override;
     void publish_state(const StateData& s) override;
     void publish_event(const EventData& e) override;
+    void publish_status(const SessionStatusData& s) override;
     void receive(std::vector<ServerInput>& out, Clock::time_point deadline) override;
 
    private:
@@ -37,9 +38,23 @@ class InProcessBus {
     InProcessBus& bus_;
   };
 
+  class Controller final : public ControlBus {
+   public:
+    explicit Controller(InProcessBus& bus) : bus_(bus) {}
+    bool connected(Clock::time_point) override { return true; }
+    void send(const ControlData& c) override { bus_.inject(c); }
+    std::optional<SessionStatusData> status(Clock::time_point deadline) override;
+    std::optional<EventData> next_event(Clock::time_point deadline) override;
+
+   private:
+    InProcessBus& bus_;
+    std::size_t next_ = 0;  // events taken so far
+  };
+
   // What a transport's liveliness tracking would report, and what a controller would send.
   void inject(ServerInput input);
   std::vector<EventData> events() const;
+  std::optional<SessionStatusData> status() const;
 
  private:
   mutable std::mutex mutex_;
@@ -49,6 +64,7 @@ class InProcessBus {
   std::optional<SessionDescription> description_;
   std::optional<StateData> state_;
   std::vector<EventData> events_;
+  std::optional<SessionStatusData> status_;
 };
 
 }  // namespace dmu

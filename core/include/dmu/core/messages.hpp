@@ -36,6 +36,7 @@ struct StateData {
   double delta_pos = 0.0;
   double delta_or = 0.0;
   bool running = true;
+  std::vector<Waypoint> waypoints;  // the intermediate targets, in order (an actor's first is active)
 };
 
 enum class AgentHealth : std::uint8_t { Starting, Working, Leaving, Failed };
@@ -50,16 +51,23 @@ struct AgentStatusData {
   std::string origin;  // set by the transport on receipt (see Contribution::origin)
 };
 
+// The control channel (dmu-ctl, the viewer). Every command is applied at the next tick, or
+// refused with a reason, and answered by an event that carries its issuer and command_id.
 // Invalid stands for a command value this build does not know (refused with a reason).
 enum class ControlCommand : std::uint8_t {
-  PauseAgent,
-  WorkAgent,
-  SetRate,
-  SetDeltas,
-  Start,
-  Stop,
+  PauseAgent,      // agent_id
+  WorkAgent,       // agent_id
+  SetRate,         // agent_id, rate
+  SetDeltas,       // delta_pos (m), delta_or (rad); a value <= 0 or non-finite is refused
+  Start,           // a session held for a start (dmu-blackboard --hold) begins to tick
+  Stop,            // the session ends (results written)
+  AddWaypoint,     // actor; target (a scenario target's name) or values = {x, y[, z]}; tolerance
+  RemoveWaypoint,  // actor (empty: every actor); index among the actor's (< 0: all)
+  MoveActor,       // actor; dofs and values: those DOFs set (clamped to their limits)
+  Reset,           // back to the scenario's start configuration, intermediate targets cleared
   Invalid
 };
+std::string_view to_string(ControlCommand c);
 
 struct ControlData {
   std::string issuer;
@@ -69,6 +77,12 @@ struct ControlData {
   std::uint32_t rate = 0;
   double delta_pos = 0.0;
   double delta_or = 0.0;
+  std::string actor;
+  std::string target;
+  std::vector<std::string> dofs;
+  std::vector<double> values;
+  double tolerance = 0.0;  // AddWaypoint: 0 takes the goal's tolerance (else 5 cm)
+  std::int32_t index = -1;
 };
 
 enum class EventKind : std::uint8_t {
@@ -84,7 +98,9 @@ enum class EventKind : std::uint8_t {
   MaxTicks,
   SessionStopped,
   PathCollision,  // goal.collision_free_path: the goal actor collided on the way
-  AspectHeld      // keep_aspect: a chain's joints were held for a tick
+  AspectHeld,     // keep_aspect: a chain's joints were held for a tick
+  WaypointAdded,   // an intermediate target placed (by an agent's contribution or control)
+  WaypointReached  // an actor reached its active intermediate target
 };
 std::string_view to_string(EventKind k);
 
@@ -95,6 +111,41 @@ struct EventData {
   std::string agent_id;
   std::string text;
   double value = 0.0;
+  // For ControlApplied / ControlRefused: the command answered.
+  std::string issuer;
+  std::uint64_t command_id = 0;
+};
+
+// The master agent window's table (paper Fig. 13), published a few times a second and after
+// every change: what dmu-ctl list and the viewer show.
+struct AgentRow {
+  std::string id;
+  std::string kind;
+  std::string actor;
+  std::string host;
+  std::uint32_t rate = 1;
+  bool paused = false;
+  bool alive = false;
+  std::uint64_t contributions = 0;  // accepted, non-empty
+  std::uint64_t last_tick = 0;      // of its last non-empty contribution (valid if contributions)
+  double last_size = 0.0;           // Euclidean norm of that contribution's deltas, as sent
+  std::uint64_t late = 0;
+  std::string message;  // the agent's last status message (e.g. "spacenavd lost")
+};
+
+enum class SessionPhase : std::uint8_t { WaitingForAgents, WaitingForStart, Running, Stopped };
+std::string_view to_string(SessionPhase p);
+
+struct SessionStatusData {
+  std::string session_id;
+  std::string scenario;
+  std::uint64_t tick = 0;
+  SessionPhase phase = SessionPhase::WaitingForAgents;
+  double delta_pos = 0.0;
+  double delta_or = 0.0;
+  std::vector<AgentRow> agents;  // in id order
+  std::vector<Waypoint> waypoints;
+  std::string result;  // once stopped: why
 };
 
 // What the blackboard receives. AgentSeen/AgentLost come from the transport's liveliness

@@ -25,6 +25,8 @@ struct SessionOptions {
   std::filesystem::path results_dir;  // empty: write no files
   std::ostream* log = nullptr;        // progress, events, summary; nullptr: silent
   double progress_interval = 1.0;     // seconds between progress lines
+  bool hold_for_start = false;        // tick only after a Start control (dmu-ctl start)
+  double status_interval = 0.25;      // seconds between session-status publications
 };
 
 struct AgentReport {
@@ -37,6 +39,9 @@ struct AgentReport {
   std::uint64_t late = 0;           // lockstep ticks it did not answer in time
   std::uint64_t joins = 0;
   std::uint64_t losses = 0;
+  std::uint64_t last_tick = 0;  // of its last non-empty contribution
+  double last_size = 0.0;       // norm of that contribution's deltas, as sent
+  std::string message;          // its last status message
 };
 
 struct SessionResult {
@@ -61,6 +66,9 @@ struct SessionResult {
   // With goal.collision_free_path: the ticks at which the goal actor collided, and the first.
   std::uint64_t path_collision_ticks = 0;
   std::optional<std::uint64_t> first_path_collision;
+  std::uint64_t waypoints_reached = 0;
+  std::uint64_t controls_applied = 0;
+  std::uint64_t controls_refused = 0;
 };
 
 // Process exit code for a result: 0 target reached (or, without a goal, max ticks),

@@ -35,5 +35,7 @@ msg::Control to_msg(const ControlData& c);
 ControlData from_msg(const msg::Control& m);
 msg::Event to_msg(const EventData& e);
 EventData from_msg(const msg::Event& m);
+msg::SessionStatus to_msg(const SessionStatusData& s);
+SessionStatusData from_msg(const msg::SessionStatus& m);
 
 }  // namespace dmu::dds

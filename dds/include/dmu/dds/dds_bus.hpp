@@ -35,6 +35,7 @@ class DdsServerBus final : public ServerBus {
   void publish_description(const SessionDescription& d) override;
   void publish_state(const StateData& s) override;
   void publish_event(const EventData& e) override;
+  void publish_status(const SessionStatusData& s) override;
   void receive(std::vector<ServerInput>& out, Clock::time_point deadline) override;
 
  private:
@@ -51,6 +52,21 @@ class DdsAgentBus final : public AgentBus {
   std::optional<SessionDescription> description(Clock::time_point deadline) override;
   std::optional<StateData> next_state(const std::optional<StateData>& after,
                                       Clock::time_point deadline) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The control channel's client: dmu-ctl and the viewer.
+class DdsControlBus final : public ControlBus {
+ public:
+  explicit DdsControlBus(const DdsOptions& options);
+  ~DdsControlBus() override;
+  bool connected(Clock::time_point deadline) override;
+  void send(const ControlData& c) override;
+  std::optional<SessionStatusData> status(Clock::time_point deadline) override;
+  std::optional<EventData> next_event(Clock::time_point deadline) override;
 
  private:
   struct Impl;
