@@ -40,6 +40,7 @@ add_subdirectory(core)
 add_subdirectory(dds)
 add_subdirectory(blackboard_server)
 add_subdirectory(agents)
+add_subdirectory(operator_bridge)
 
 if(DMU_BUILD_TESTS)
   enable_testing()

@@ -5,11 +5,14 @@
 # The DDS domain is $DMU_DOMAIN, or the first of 1-19 no other session of this host holds (a
 # lock file in /tmp, held while the session runs), so that sessions on one host never meet.
 # Those domains' UDP ports stay below Linux's ephemeral port range (docs/architecture.md).
+# An agent of kind operator runs as dmu-operator with the options in $DMU_OPERATOR (default: the
+# SpaceMouse through spacenavd), e.g. DMU_OPERATOR="--input keyboard" or "--replay FILE".
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bb="$root/build/blackboard_server/dmu-blackboard"
 agent="$root/build/agents/dmu-agent"
-[[ -x $bb && -x $agent ]] || { echo "run-scenario: build first (deploy/build.sh)" >&2; exit 1; }
+operator="$root/build/operator_bridge/dmu-operator"
+[[ -x $bb && -x $agent && -x $operator ]] || { echo "run-scenario: build first (deploy/build.sh)" >&2; exit 1; }
 
 if [[ -z ${DMU_DOMAIN:-} ]]; then
   for d in $(seq 1 19); do
@@ -31,7 +34,12 @@ cleanup() { ((${#pids[@]})) && kill "${pids[@]}" 2>/dev/null; wait 2>/dev/null |
 trap cleanup EXIT INT TERM
 for line in "${agents[@]}"; do
   read -r kind id <<<"$line"
-  "$agent" "$kind" --id "$id" --quiet &
+  if [[ $kind == operator ]]; then
+    # shellcheck disable=SC2086  # DMU_OPERATOR is a list of options
+    "$operator" --id "$id" ${DMU_OPERATOR:-} &
+  else
+    "$agent" "$kind" --id "$id" --quiet &
+  fi
   pids+=($!)
 done
 echo "run-scenario: ${#agents[@]} agent processes started on DDS domain $DMU_DOMAIN"

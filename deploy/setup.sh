@@ -11,6 +11,7 @@ packages=(
   libassimp-dev                                             # mesh files
   liburdfdom-dev                                            # kinematic trees (URDF)
   libcli11-dev                                              # command lines
+  libspnav-dev                                              # SpaceMouse (spacenavd client)
   libgtest-dev                                              # tests
 )
 

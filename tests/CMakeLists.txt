@@ -36,3 +36,4 @@ target_compile_definitions(dmu_integration_tests PRIVATE
   DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 add_dependencies(dmu_integration_tests dmu-blackboard dmu-agent)
 gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT 180)
+add_subdirectory(spnav)

@@ -1,0 +1,73 @@
+#pragma once
+// A SpaceMouse through spacenavd, read with libspnav (the real library, linked): the operator
+// bridge's device side. Events come out as dmu::InputEvent (core/operator_input.hpp).
+//
+// libspnav keeps its connection in global state: one connection per process, shared by every
+// caller of spnav_*(). Hence at most one SpnavDevice may be open in a process at a time (a
+// second open() is refused with a reason), the class is neither copyable nor movable, and
+// nothing else in the process may call spnav_open()/spnav_close() while a device is open.
+// Not thread-safe: use one device from one thread.
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "dmu/core/operator_input.hpp"
+
+namespace dmu {
+
+class SpnavDevice {
+ public:
+  // The socket libspnav 1.0 tries first: $SPNAV_SOCKET when set, else the default
+  // /var/run/spnav.sock (libspnav then also reads "socket = PATH" from /etc/spnavrc).
+  static constexpr const char* kDefaultSocket = "/var/run/spnav.sock";
+  static std::string configured_socket();
+
+  SpnavDevice() = default;
+  ~SpnavDevice();
+  SpnavDevice(const SpnavDevice&) = delete;
+  SpnavDevice& operator=(const SpnavDevice&) = delete;
+  SpnavDevice(SpnavDevice&&) = delete;
+  SpnavDevice& operator=(SpnavDevice&&) = delete;
+
+  // Connects to spacenavd (closing this device's previous connection first), negotiates the
+  // protocol, asks for motion and button events only, reads the device name and names the
+  // client "dmu-operator". False with a reason the user can act on, e.g. "no spacenavd at
+  // /var/run/spnav.sock: start spacenavd, or set SPNAV_SOCKET to its socket".
+  // When SPNAV_SOCKET is set, only that socket is accepted: libspnav would silently fall back
+  // to /etc/spnavrc's socket and the default one, and we would read another daemon's device.
+  bool open(std::string& why);
+
+  // Waits up to `timeout` for input, then appends every pending motion, press and release
+  // event to `out` (other spacenavd events are dropped). True on a timeout without events.
+  // False when the connection is lost (daemon killed or socket closed) or the device is not
+  // open; events that arrived before the loss are still appended. After false, close() and
+  // open() again to reconnect.
+  bool poll(std::vector<InputEvent>& out, std::chrono::milliseconds timeout);
+
+  void close();
+
+  bool is_open() const { return open_; }
+  // Why the last poll() returned false ("spacenavd closed the connection", ...).
+  const std::string& last_error() const { return error_; }
+  // The daemon's device name ("3Dconnexion SpaceMouse Compact"), empty when the daemon speaks
+  // protocol 0 (spacenavd < 1.0) or has no device.
+  const std::string& device_name() const { return device_name_; }
+  // The spacenavd protocol in use: 0 or 1; -1 when closed.
+  int protocol() const { return protocol_; }
+  // The socket the connection reached (the daemon's bound path), empty when closed.
+  const std::string& socket_path() const { return socket_path_; }
+
+ private:
+  bool fail_lost(const std::string& why);
+
+  bool open_ = false;
+  bool lost_ = false;
+  int fd_ = -1;
+  int protocol_ = -1;
+  std::string device_name_;
+  std::string socket_path_;
+  std::string error_;
+};
+
+}  // namespace dmu
