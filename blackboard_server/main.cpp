@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   double progress = 1.0;
   double tick_period = 0.0;
   std::string builtin;
+  bool hold = false;
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
   app.add_option("--builtin", builtin,
                  "run a built-in scenario: trap-visibility (the default) or planar-mobile");
@@ -87,6 +88,9 @@ int main(int argc, char** argv) {
   app.add_flag("--print-scenario", print_scenario,
                "print the scenario as YAML and exit (with --from-ompl: to save and edit it)");
   app.add_flag("-q,--quiet", quiet, "print only the summary");
+  app.add_flag("--hold", hold,
+               "once the agents are there, wait for a start command (dmu-ctl start) before "
+               "the first tick");
   app.add_option("--tick-period", tick_period, "override the scenario's realtime tick period (s)")
       ->check(CLI::Range(1e-4, 60.0));
   app.add_option("--progress", progress, "seconds between progress lines")
@@ -148,6 +152,7 @@ int main(int argc, char** argv) {
     so.results_dir = results;
     so.log = quiet ? nullptr : &std::cout;
     so.progress_interval = progress;
+    so.hold_for_start = hold;
     dmu::Session session(scenario, bus, so);
     const dmu::SessionResult result = session.run(g_stop);
     dmu::print_summary(std::cout, scenario, result, session_id, results);

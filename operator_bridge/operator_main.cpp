@@ -33,20 +33,22 @@ void read_spacemouse(dmu::LiveInput& input, const std::atomic<bool>& stop, bool 
   dmu::SpnavDevice device;
   std::vector<dmu::InputEvent> events;
   std::string said;
+  std::string lost;  // why the last connection ended, kept in the status while reconnecting
   while (!stop.load()) {
     if (!device.is_open()) {
       std::string why;
       if (!device.open(why)) {
         if (why != said) {
           std::cerr << "dmu-operator: " << why << " (retrying every second)\n";
-          input.set_status("no SpaceMouse: " + why);
           said = why;
         }
+        input.set_status(lost.empty() ? "no SpaceMouse: " + why : lost + "; " + why);
         for (int i = 0; i < 10 && !stop.load(); ++i)
           std::this_thread::sleep_for(std::chrono::milliseconds(100));
         continue;
       }
       said.clear();
+      lost.clear();
       const std::string name = device.device_name().empty() ? "a device" : device.device_name();
       if (!quiet)
         std::cerr << "dmu-operator: reading " << name << " through spacenavd at "
@@ -57,10 +59,13 @@ void read_spacemouse(dmu::LiveInput& input, const std::atomic<bool>& stop, bool 
     const bool alive = device.poll(events, std::chrono::milliseconds(100));
     for (const auto& e : events) input.push(e);
     if (!alive) {
-      const std::string why = "spacenavd lost (" + device.last_error() + "): input zeroed";
-      std::cerr << "dmu-operator: " << why << "; reconnecting\n";
-      input.lost(why);
+      lost = "spacenavd lost (" + device.last_error() + "): input zeroed";
+      std::cerr << "dmu-operator: " << lost << "; reconnecting\n";
+      input.lost(lost);
       device.close();
+      // Give the loss a moment in the status before the first retry's news replaces it.
+      for (int i = 0; i < 5 && !stop.load(); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   }
 }

@@ -5,6 +5,8 @@ add_executable(dmu_unit_tests
   unit/test_scenario.cpp
   unit/test_agents.cpp
   unit/test_session.cpp
+  unit/test_operator.cpp
+  unit/test_control.cpp
   unit/test_geometry.cpp
   unit/test_collision.cpp
   unit/test_repulsion.cpp
@@ -26,14 +28,15 @@ target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"
 gtest_discover_tests(dmu_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
 
 # Integration: real dmu-blackboard and dmu-agent processes over Fast DDS, one domain per test.
-add_executable(dmu_integration_tests integration/test_processes.cpp)
+add_executable(dmu_integration_tests integration/test_processes.cpp integration/test_ctl.cpp)
 target_link_libraries(dmu_integration_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(dmu_integration_tests PRIVATE
   DMU_BLACKBOARD_EXE="$<TARGET_FILE:dmu-blackboard>"
   DMU_AGENT_EXE="$<TARGET_FILE:dmu-agent>"
+  DMU_CTL_EXE="$<TARGET_FILE:dmu-ctl>"
   DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
   DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
-add_dependencies(dmu_integration_tests dmu-blackboard dmu-agent)
+add_dependencies(dmu_integration_tests dmu-blackboard dmu-agent dmu-ctl)
 gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT 180)
-add_subdirectory(spnav)
+add_subdirectory(operator)

@@ -39,6 +39,8 @@ std::string_view to_string(Refusal r) {
       return "agent not alive";
     case Refusal::WrongOrigin:
       return "sent by another process than the agent's";
+    case Refusal::BadWaypoint:
+      return "invalid intermediate target";
   }
   return "?";
 }
@@ -221,6 +223,19 @@ SubmitResult Blackboard::submit(const Contribution& c) {
   const Actor& actor = model_.actors[actor_index];
   if (c.actor != actor.name)
     return refuse(Refusal::WrongActor, "'" + c.actor + "' instead of '" + actor.name + "'");
+  // Refused here rather than dropped at the step: the sender learns why.
+  if (!c.waypoints.empty()) {
+    if (!actor.dof_index("x") || !actor.dof_index("y"))
+      return refuse(Refusal::BadWaypoint, "actor '" + actor.name + "' has no x and y");
+    if (waypoints_.size() + c.waypoints.size() > params_.limits.max_waypoints)
+      return refuse(Refusal::BadWaypoint,
+                    "the database already holds " + std::to_string(waypoints_.size()) +
+                        " intermediate targets, at most " +
+                        std::to_string(params_.limits.max_waypoints));
+    for (const auto& w : c.waypoints)
+      if (!finite_positive(w.tolerance))
+        return refuse(Refusal::BadWaypoint, "waypoint '" + w.label + "': tolerance must be > 0");
+  }
   seen_.assign(actor.dofs.size(), false);
   index_.clear();
   for (const auto& [name, value] : c.deltas) {
@@ -313,7 +328,9 @@ StepReport Blackboard::step() {
         add_waypoint(w);
         report.waypoints_added.push_back(waypoints_.back());
       } catch (const std::invalid_argument&) {
-        // A full list or a bad tolerance: the placement is dropped, the motion applies.
+        // Only a list filled by several agents at the same tick gets here (submit checked
+        // the rest): the placement is dropped, the motion applies.
+        ++report.waypoints_dropped;
       }
     }
     pending_waypoints_[i].clear();

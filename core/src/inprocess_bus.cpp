@@ -94,7 +94,8 @@ std::optional<StateData> InProcessBus::Agent::next_state(const std::optional<Sta
   std::unique_lock lock(bus_.mutex_);
   auto newer = [&] {
     return bus_.state_ && (!after || bus_.state_->session_id != after->session_id ||
-                           bus_.state_->tick > after->tick);
+                           bus_.state_->tick > after->tick ||
+                           bus_.state_->running != after->running);
   };
   if (!bus_.to_agents_cv_.wait_until(lock, deadline, newer)) return std::nullopt;
   return bus_.state_;

@@ -37,7 +37,12 @@ std::vector<AxisBinding> parse_bindings(const std::string& text) {
   std::size_t pos = 0;
   while (pos <= text.size()) {
     const auto comma = std::min(text.find(',', pos), text.size());
-    const std::string item = text.substr(pos, comma - pos);
+    auto trim = [](std::string t) {
+      const auto a = t.find_first_not_of(" \t");
+      const auto b = t.find_last_not_of(" \t");
+      return a == std::string::npos ? std::string() : t.substr(a, b - a + 1);
+    };
+    const std::string item = trim(text.substr(pos, comma - pos));
     pos = comma + 1;
     if (item.empty()) {
       if (comma == text.size()) break;
@@ -46,12 +51,16 @@ std::vector<AxisBinding> parse_bindings(const std::string& text) {
     const auto colon = item.find(':');
     if (colon == std::string::npos || colon + 1 == item.size())
       throw std::invalid_argument("axis map entry '" + item + "' is not AXIS:DOF (e.g. -tz:y)");
-    std::string axis = item.substr(0, colon);
+    std::string axis = trim(item.substr(0, colon));
     AxisBinding b;
-    b.dof = item.substr(colon + 1);
+    b.dof = trim(item.substr(colon + 1));
+    if (b.dof.empty() || axis.empty())
+      throw std::invalid_argument("axis map entry '" + item + "' is not AXIS:DOF (e.g. -tz:y)");
     // An optional weight (a sign, or a number) before the axis name.
     std::size_t name_at = axis.size() >= 2 ? axis.size() - 2 : 0;
-    const std::string prefix = axis.substr(0, name_at);
+    std::string prefix = axis.substr(0, name_at);
+    if (prefix.size() > 1 && prefix.front() == '+') prefix.erase(0, 1);  // from_chars takes no '+'
+
     axis = axis.substr(name_at);
     if (prefix == "-") {
       b.weight = -1.0;

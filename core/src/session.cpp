@@ -446,7 +446,12 @@ struct Session::Impl {
         w.actor = bb.model().actors[actor_named(c.actor)].name;
         if (!c.target.empty()) {
           const auto t = bb.model().target_index(c.target);
-          if (!t) throw std::invalid_argument("unknown target '" + c.target + "'");
+          if (!t) {
+            std::string known;
+            for (const auto& target : bb.model().targets) known += " " + target.name;
+            throw std::invalid_argument("unknown target '" + c.target + "' (the scenario has:" +
+                                        (known.empty() ? " none" : known) + ")");
+          }
           const Target& target = bb.model().targets[*t];
           w.x = target.x;
           w.y = target.y;
@@ -490,21 +495,33 @@ struct Session::Impl {
         if (c.dofs.empty() || c.dofs.size() != c.values.size())
           throw std::invalid_argument("move needs DOF=VALUE pairs");
         Configuration q = bb.configuration();
-        std::string done = "moved '" + actor.name + "':";
+        std::vector<std::size_t> moved;
         for (std::size_t k = 0; k < c.dofs.size(); ++k) {
           const auto d = actor.dof_index(c.dofs[k]);
-          if (!d) throw std::invalid_argument("actor '" + actor.name + "' has no DOF '" +
-                                              c.dofs[k] + "'");
+          if (!d) {
+            std::string known;
+            for (const auto& dof : actor.dofs) known += " " + dof.name;
+            throw std::invalid_argument("actor '" + actor.name + "' has no DOF '" + c.dofs[k] +
+                                        "' (it has:" + known + ")");
+          }
           if (!std::isfinite(c.values[k]))
             throw std::invalid_argument("the value of '" + c.dofs[k] + "' is not finite");
           q[a][*d] = c.values[k];
-          std::ostringstream os;
-          os << " " << c.dofs[k] << "=" << c.values[k];
-          done += os.str();
+          moved.push_back(*d);
         }
         bb.set_configuration(std::move(q));
         progress_reset = true;
-        return done;
+        // What the DOFs became: limits clamp, continuous angles wrap.
+        std::ostringstream os;
+        os << "moved '" << actor.name << "':";
+        for (auto d : moved) {
+          const double v = bb.configuration()[a][d];
+          if (actor.dofs[d].kind == DofKind::Rotational)
+            os << " " << actor.dofs[d].name << "=" << v * 180 / std::numbers::pi << " deg";
+          else
+            os << " " << actor.dofs[d].name << "=" << v << " m";
+        }
+        return os.str();
       }
       case ControlCommand::Reset:
         bb.set_configuration(sc.start);
@@ -523,21 +540,41 @@ struct Session::Impl {
 
   void apply_controls() {
     if (pending_controls.empty()) return;
+    // The answers go out after the status that shows their effect: a client that reads the
+    // table on its answer sees the change.
+    std::vector<std::pair<bool, std::string>> answers;
     for (const auto& c : pending_controls) {
       try {
         const std::string done = apply(c);
         ++result.controls_applied;
         log("  tick " + std::to_string(bb.tick()) + ": " + done + " (by " + c.issuer + ")");
-        event(EventKind::ControlApplied, c.agent_id, done, 0.0, &c);
+        answers.emplace_back(true, done);
       } catch (const std::invalid_argument& e) {
         ++result.controls_refused;
         log("  tick " + std::to_string(bb.tick()) + ": refused " +
             std::string(to_string(c.command)) + " from " + c.issuer + ": " + e.what());
-        event(EventKind::ControlRefused, c.agent_id, e.what(), 0.0, &c);
+        answers.emplace_back(false, e.what());
       }
     }
-    pending_controls.clear();
     publish_status(true);
+    for (std::size_t k = 0; k < answers.size(); ++k) {
+      const ControlData& c = pending_controls[k];
+      event(answers[k].first ? EventKind::ControlApplied : EventKind::ControlRefused, c.agent_id,
+            answers[k].second, 0.0, &c);
+    }
+    pending_controls.clear();
+  }
+
+  // Every live agent paused: nothing can change, so the stall clock stops (and lockstep stops
+  // ticking until an agent works again).
+  bool all_paused() const {
+    bool any = false;
+    for (std::size_t i = 0; i < bb.agents().size(); ++i) {
+      if (!bb.alive(i)) continue;
+      if (!bb.agents()[i].paused) return false;
+      any = true;
+    }
+    return any;
   }
 
   // The state to publish, rebuilt in place every tick (its buffers are reused).
@@ -629,8 +666,15 @@ struct Session::Impl {
     std::uint64_t best_tick = 0;
     // While an intermediate target is active, progress is the way to it: a detour the operator
     // asked for is not a stall.
+    const std::string main_actor = sc.goal         ? sc.goal->actor
+                                   : sc.visibility ? sc.visibility->actor
+                                                   : std::string();
     auto progress = [&](double distance) {
-      if (!bb.waypoints().empty()) distance = bb.waypoint_distance(bb.waypoints().front());
+      const auto& wps = bb.waypoints();
+      const auto active = std::find_if(wps.begin(), wps.end(), [&](const Waypoint& w) {
+        return w.actor == main_actor;
+      });
+      if (active != wps.end()) distance = bb.waypoint_distance(*active);
       if (!best || distance < *best - sc.stop.stall_epsilon) {
         best = distance;
         best_tick = bb.tick();
@@ -675,7 +719,9 @@ struct Session::Impl {
       if (dist > sc.goal->tolerance) return false;
       return !goal_collision || !goal_collision->evaluate(bb.configuration()).colliding();
     };
-    write_row(bb.tick(), {});
+    // Row 0 goes out with state 0, after the controls that came before the first tick.
+    row_contributors.clear();
+    row_pending = true;
     if (auto dist = distance()) {
       std::optional<double> path_length;
       if (sc.collision_free_path && goal_collision)
@@ -707,6 +753,15 @@ struct Session::Impl {
         }
       }
       apply_controls();
+      if (all_paused()) {
+        if (sc.mode == Mode::Lockstep) {
+          // Nothing would move: wait for the command that lets an agent work again.
+          receive_until(Clock::now() + std::chrono::milliseconds(100), stop,
+                        [&] { return !pending_controls.empty(); });
+          continue;
+        }
+        progress_reset = true;
+      }
       if (progress_reset) {
         // The operator moved things: progress is measured afresh from here.
         best.reset();
@@ -729,6 +784,12 @@ struct Session::Impl {
             if (bb.alive(i) && !bb.answered(i)) return false;
           return true;
         };
+        if (all_answered()) {
+          // Nobody due at this tick: still read what came (controls), without waiting.
+          std::vector<ServerInput> inputs;
+          s.bus_.receive(inputs, Clock::now());
+          for (auto& in : inputs) handle(in);
+        }
         receive_until(deadline, stop, all_answered);
         if (!all_answered() && !stop.load() && !stop_now)
           for (auto i : st.due)
@@ -779,6 +840,13 @@ struct Session::Impl {
         log("  " + os.str());
         event(EventKind::WaypointReached, "", os.str());
         progress_reset = true;
+      }
+      if (report.waypoints_dropped > 0) {
+        const std::string text = "tick " + std::to_string(report.tick) + ": " +
+                                 std::to_string(report.waypoints_dropped) +
+                                 " intermediate target(s) dropped: the list is full";
+        log("  " + text);
+        event(EventKind::ContributionRefused, "", text);
       }
       if (!report.waypoints_added.empty() || !report.waypoints_reached.empty())
         publish_status(true);

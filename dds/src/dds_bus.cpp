@@ -591,7 +591,9 @@ std::optional<StateData> DdsAgentBus::next_state(const std::optional<StateData>&
   std::unique_lock lock(impl_->mutex);
   auto newer = [&] {
     const auto& s = impl_->state;
-    return s && (!after || s->session_id != after->session_id || s->tick > after->tick);
+    // A session stopped between two ticks publishes its last tick again, with running false.
+    return s && (!after || s->session_id != after->session_id || s->tick > after->tick ||
+                 s->running != after->running);
   };
   if (!impl_->cv.wait_until(lock, deadline, newer)) return std::nullopt;
   return impl_->state;
@@ -654,11 +656,14 @@ bool DdsControlBus::connected(Clock::time_point deadline) {
   // Control is VOLATILE: a command written before the blackboard's reader has matched is lost.
   // The session status (TRANSIENT_LOCAL) says a blackboard is there; the match says it hears us.
   while (true) {
+    // The answer comes as an event (VOLATILE too): the event reader must have matched as well.
     fdds::PublicationMatchedStatus matched;
     impl_->control_writer->get_publication_matched_status(matched);
+    fdds::SubscriptionMatchedStatus hearing;
+    impl_->event_reader->get_subscription_matched_status(hearing);
     {
       std::lock_guard lock(impl_->mutex);
-      if (matched.current_count > 0 && impl_->status) return true;
+      if (matched.current_count > 0 && hearing.current_count > 0 && impl_->status) return true;
     }
     if (Clock::now() >= deadline) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

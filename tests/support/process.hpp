@@ -24,12 +24,18 @@ namespace dmu::test {
 
 class Process {
  public:
+  // `input`: a file (or FIFO) for the process's standard input; empty: the test's own.
   Process(std::vector<std::string> argv, const std::filesystem::path& output,
-          std::vector<std::string> env = {})
+          std::vector<std::string> env = {}, const std::filesystem::path& input = {})
       : output_(output) {
     pid_ = fork();
     if (pid_ < 0) throw std::runtime_error("fork failed");
     if (pid_ == 0) {
+      if (!input.empty()) {
+        const int in = ::open(input.c_str(), O_RDONLY);
+        if (in < 0) std::_Exit(126);
+        dup2(in, 0);
+      }
       FILE* f = std::fopen(output.c_str(), "w");
       if (f) {
         dup2(fileno(f), 1);
@@ -129,11 +135,16 @@ class DomainLease {
       const int d = domains[(start + k) % domains.size()];
       const std::string path = "/tmp/dmu-test-domain-" + std::to_string(d) + ".lock";
       for (int attempt = 0; attempt < 2; ++attempt) {
-        const int fd = ::open(path.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0644);
-        if (fd >= 0) {
-          const std::string pid = std::to_string(getpid());
-          [[maybe_unused]] auto n = ::write(fd, pid.data(), pid.size());
-          ::close(fd);
+        // The lock appears with its owner's pid already in it (written to a file of our own,
+        // then linked into place, which fails if the lock exists): a lock seen half-written
+        // would look stale, and two tests would share the domain.
+        const std::string mine = path + "." + std::to_string(getpid());
+        {
+          std::ofstream(mine, std::ios::trunc) << getpid();
+        }
+        const bool taken = ::link(mine.c_str(), path.c_str()) == 0;
+        std::filesystem::remove(mine);
+        if (taken) {
           domain_ = d;
           path_ = path;
           return;

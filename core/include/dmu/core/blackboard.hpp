@@ -64,8 +64,9 @@ enum class Refusal : std::uint8_t {
   Duplicate,     // a second contribution for the same tick
   AgentLost,     // the agent is not (or no longer) alive
   WrongOrigin,   // sent by another process than the agent's latest incarnation
+  BadWaypoint,   // an intermediate target the database cannot take (tolerance, actor, full)
 };
-inline constexpr std::size_t kRefusalCount = 15;
+inline constexpr std::size_t kRefusalCount = 16;
 
 std::string_view to_string(Refusal r);
 
@@ -106,6 +107,7 @@ struct StepReport {
   std::vector<std::size_t> aspect_held;   // guards (indices) whose chain kept its joints
   std::vector<Waypoint> waypoints_reached;  // removed from the database at this tick
   std::vector<Waypoint> waypoints_added;    // placed by the tick's contributions
+  std::size_t waypoints_dropped = 0;        // placements that found the list full
 };
 
 class Blackboard {

@@ -62,7 +62,8 @@ enum class ControlCommand : std::uint8_t {
   Start,           // a session held for a start (dmu-blackboard --hold) begins to tick
   Stop,            // the session ends (results written)
   AddWaypoint,     // actor; target (a scenario target's name) or values = {x, y[, z]}; tolerance
-  RemoveWaypoint,  // actor (empty: every actor); index among the actor's (< 0: all)
+  RemoveWaypoint,  // actor (empty: every actor); index among the actor's, or among all
+                   // when no actor is named (< 0: all of them)
   MoveActor,       // actor; dofs and values: those DOFs set (clamped to their limits)
   Reset,           // back to the scenario's start configuration, intermediate targets cleared
   Invalid

@@ -20,7 +20,8 @@
 
 namespace dmu {
 
-// One device axis onto one DOF: delta(dof) += sign * sensitivity * (value beyond the dead zone).
+// One device axis onto one DOF: with v = sensitivity * value, delta(dof) += weight * (the part
+// of v beyond the dead zone).
 struct AxisBinding {
   int axis = 0;  // 0..5: tx ty tz rx ry rz
   std::string dof;

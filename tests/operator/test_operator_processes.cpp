@@ -1,0 +1,337 @@
+// The operator bridge end to end, as real processes over DDS on a domain of their own:
+// dmu-fake-spacenavd -> (libspnav) dmu-operator -> dmu-blackboard, with dmu-agent processes
+// where the scenario has automatic agents; the keyboard through a FIFO; recordings replayed.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "dmu/core/operator_input.hpp"
+#include "process.hpp"
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using dmu::test::DomainLease;
+using dmu::test::Process;
+using dmu::test::read_file;
+
+namespace {
+
+struct Row {
+  std::uint64_t tick = 0;
+  std::vector<double> q;
+  std::string contributors;
+};
+
+std::vector<Row> read_trajectory(const fs::path& file) {
+  std::vector<Row> rows;
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (line.back() == ',') cells.emplace_back();
+    Row r;
+    r.tick = std::stoull(cells.front());
+    for (std::size_t i = 1; i + 1 < cells.size(); ++i) r.q.push_back(std::stod(cells[i]));
+    r.contributors = cells.back();
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+// The tick of the blackboard's last progress line ("  tick N (M ticks/s)").
+std::optional<std::uint64_t> last_progress_tick(const std::string& log) {
+  static const std::regex line(R"(\n  tick (\d+) \()");
+  std::optional<std::uint64_t> tick;
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator();
+       ++it)
+    tick = std::stoull((*it)[1].str());
+  return tick;
+}
+
+// Waits until the blackboard's progress lines have reached `tick`.
+bool wait_tick(Process& bb, std::uint64_t tick, std::chrono::milliseconds timeout = 20s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (last_progress_tick(bb.output()).value_or(0) >= tick) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return false;
+}
+
+class Operator : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    lease_ = std::make_unique<DomainLease>(std::string("Operator.") + info->name());
+    domain_ = std::to_string(lease_->domain());
+    dir_ = fs::temp_directory_path() /
+           ("dmu-test-operator-" + std::string(info->name()) + "-" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    socket_ = (dir_ / "spnav.sock").string();
+  }
+  void TearDown() override {
+    processes_.clear();
+    if (!HasFailure())
+      fs::remove_all(dir_);
+    else
+      std::cerr << "test files kept in " << dir_ << "\n";
+  }
+
+  Process& spawn(std::vector<std::string> argv, const std::string& name,
+                 std::vector<std::string> env = {}, const fs::path& input = {}) {
+    processes_.push_back(
+        std::make_unique<Process>(std::move(argv), dir_ / (name + ".out"), std::move(env), input));
+    return *processes_.back();
+  }
+
+  Process& daemon(const std::vector<std::string>& script) {
+    std::string text;
+    for (const auto& line : script) text += line + "\n";
+    std::ofstream(dir_ / "script.txt") << text;
+    Process& d = spawn({DMU_FAKE_SPACENAVD_EXE, "--socket", socket_, "--script",
+                        (dir_ / "script.txt").string()},
+                       "spacenavd");
+    EXPECT_TRUE(d.wait_output("listening on " + socket_, 10s)) << d.output();
+    return d;
+  }
+
+  Process& blackboard(const fs::path& scenario, const std::string& results,
+                      std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv = {DMU_BLACKBOARD_EXE, scenario.string(), "--domain", domain_,
+                                     "--results", (dir_ / results).string(), "--progress", "0.1"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return spawn(argv, results);
+  }
+
+  Process& agent(const std::string& kind, const std::string& id) {
+    return spawn({DMU_AGENT_EXE, kind, "--id", id, "--domain", domain_}, id + "-" + domain_ +
+                                                                              std::to_string(++runs_));
+  }
+
+  Process& operator_bridge(std::vector<std::string> extra, const std::string& name = "operator",
+                           const fs::path& input = {}) {
+    std::vector<std::string> argv = {DMU_OPERATOR_EXE, "--domain", domain_};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return spawn(argv, name, {"SPNAV_SOCKET=" + socket_}, input);
+  }
+
+  static fs::path scenario(const std::string& name) {
+    return fs::path(DMU_TEST_SCENARIOS) / name;
+  }
+
+  // A lockstep run of minimum-planar-operator.yaml with the operator replaying `recording`.
+  int run_minimum(const fs::path& recording, const std::string& results) {
+    const fs::path file = scenario("minimum-planar-operator.yaml");
+    agent("attraction", "attraction");
+    agent("repulsion", "repulsion");
+    operator_bridge({"--replay", recording.string()}, "operator-" + results);
+    Process& bb = blackboard(file, results);
+    const auto code = bb.wait_exit(60s);
+    EXPECT_TRUE(code) << bb.output();
+    return code.value_or(-1);
+  }
+
+  std::unique_ptr<DomainLease> lease_;
+  std::string domain_;
+  fs::path dir_;
+  std::string socket_;
+  int runs_ = 0;
+  std::vector<std::unique_ptr<Process>> processes_;
+};
+
+// spacenavd's motion events, read by the real libspnav inside dmu-operator, become
+// contributions that move the mobile on the blackboard; the bridge records what it applied;
+// when spacenavd goes away the input is zeroed at once and the blackboard logs why.
+TEST_F(Operator, SpaceMouseDeflectionMovesTheMobileUntilSpacenavdIsLost) {
+  Process& d = daemon({"wait-client", "motion 350 0 0 0 0 0"});
+  Process& bb = blackboard(scenario("operator-drive.yaml"), "run");
+  Process& op = operator_bridge({"--record", (dir_ / "rec.txt").string()});
+  ASSERT_TRUE(bb.wait_output("agent 'operator': SpaceMouse: ", 20s)) << bb.output() << op.output();
+  // Pushed right at full deflection: x grows by delta_pos (1 cm) a tick, 50 ticks a second.
+  ASSERT_TRUE(wait_tick(bb, 100)) << bb.output();
+  d.kill(SIGKILL);
+  ASSERT_TRUE(bb.wait_output("spacenavd lost", 10s)) << bb.output() << op.output();
+  const auto lost_at = last_progress_tick(bb.output());
+  ASSERT_TRUE(wait_tick(bb, *lost_at + 50)) << bb.output();
+  bb.kill(SIGINT);
+  ASSERT_EQ(bb.wait_exit(20s), 5) << bb.output();
+  EXPECT_EQ(op.wait_exit(20s), 0) << op.output();
+
+  const auto rows = read_trajectory(dir_ / "run" / "trajectory.csv");
+  ASSERT_GT(rows.size(), 100u);
+  double moved = 0;
+  std::uint64_t last_operator = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double dx = rows[i].q[0] - rows[i - 1].q[0];
+    if (rows[i].contributors == "operator") {
+      EXPECT_NEAR(dx, 0.01, 1e-12) << "tick " << rows[i].tick;
+      EXPECT_EQ(rows[i].q[1], 0.0);
+      moved += dx;
+      last_operator = rows[i].tick;
+    } else {
+      EXPECT_EQ(dx, 0.0) << "tick " << rows[i].tick;
+    }
+  }
+  EXPECT_GT(moved, 0.5);
+  // Zeroed when the loss was seen (progress lines come every 5 ticks), not a lease later.
+  EXPECT_LE(last_operator, *lost_at + 7) << bb.output();
+  EXPECT_GT(rows.back().tick, last_operator + 40);
+
+  const auto recorded = dmu::load_recording((dir_ / "rec.txt").string());
+  ASSERT_GE(recorded.size(), 2u);
+  EXPECT_EQ(recorded.front().event.kind, dmu::InputKind::Motion);
+  EXPECT_EQ(recorded.front().event.axes[0], 350.0);
+  EXPECT_EQ(recorded.back().event, dmu::InputEvent{});  // the deadman's zero
+}
+
+// A killed bridge: its contribution stops with it (every contribution is for one tick), and
+// the blackboard reports the agent lost within about a second (its liveliness lease).
+TEST_F(Operator, KilledBridgeStopsAtOnceAndIsReportedLost) {
+  daemon({"wait-client", "motion 0 0 -350 0 0 0"});
+  Process& bb = blackboard(scenario("operator-drive.yaml"), "run");
+  Process& op = operator_bridge({});
+  ASSERT_TRUE(bb.wait_output("agent 'operator': SpaceMouse: ", 20s)) << bb.output() << op.output();
+  ASSERT_TRUE(wait_tick(bb, 60)) << bb.output();
+  op.kill(SIGKILL);
+  const auto killed = std::chrono::steady_clock::now();
+  const auto killed_at = last_progress_tick(bb.output());
+  ASSERT_TRUE(bb.wait_output("agent 'operator' lost", 10s)) << bb.output();
+  const double detect = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  EXPECT_LT(detect, 3.0);
+  ASSERT_TRUE(wait_tick(bb, *killed_at + 100)) << bb.output();
+  bb.kill(SIGINT);
+  ASSERT_EQ(bb.wait_exit(20s), 5) << bb.output();
+
+  const auto rows = read_trajectory(dir_ / "run" / "trajectory.csv");
+  std::uint64_t last_operator = 0;
+  for (const auto& r : rows)
+    if (r.contributors == "operator") last_operator = r.tick;
+  ASSERT_GT(last_operator, 0u);
+  // Forward is +y (the cap pushed away from the user, spacenavd's -z).
+  EXPECT_GT(rows.back().q[1], 0.3);
+  EXPECT_EQ(rows.back().q[0], 0.0);
+  EXPECT_LE(last_operator, *killed_at + 8) << "the operator's effect outlived its process";
+  const std::string events = read_file(dir_ / "run" / "events.log");
+  EXPECT_NE(events.find("agent-lost\toperator"), std::string::npos) << events;
+}
+
+// The U-shaped local minimum: the automatic agents alone stall; the operator's recording
+// (two intermediate targets at tick 150) gets them to the goal; replayed twice, by tick, the
+// lockstep runs are identical byte for byte.
+TEST_F(Operator, RecordedOperatorGetsTheAgentsOutOfTheLocalMinimumTheSameWayTwice) {
+  std::ofstream(dir_ / "nothing.rec") << "# no operator input\n";
+  EXPECT_EQ(run_minimum(dir_ / "nothing.rec", "alone"), 2);
+  const fs::path recording = scenario("operator-minimum.rec");
+  EXPECT_EQ(run_minimum(recording, "first"), 0);
+  EXPECT_EQ(run_minimum(recording, "second"), 0);
+  const std::string first = read_file(dir_ / "first" / "trajectory.csv");
+  EXPECT_GT(first.size(), 1000u);
+  EXPECT_EQ(first, read_file(dir_ / "second" / "trajectory.csv"));
+  const std::string events = read_file(dir_ / "first" / "events.log");
+  EXPECT_EQ(Process::occurrences(events, "waypoint-reached"), 2) << events;
+  EXPECT_NE(events.find("151\twaypoint-added"), std::string::npos) << events;
+}
+
+// The manikin behind a cabinet under the aircraft trap: the operator's intermediate target
+// beside the cabinet lets the automatic agents find the view.
+TEST_F(Operator, RecordedOperatorSolvesTheTrapLocalMinimum) {
+  const fs::path file = scenario("minimum-trap-operator.yaml");
+  agent("attraction", "attraction");
+  agent("repulsion", "repulsion");
+  agent("head", "cone");
+  agent("visibility", "visual");
+  operator_bridge({"--replay", scenario("operator-trap.rec").string()});
+  Process& bb = blackboard(file, "run");
+  EXPECT_EQ(bb.wait_exit(60s), 0) << bb.output();
+  EXPECT_NE(bb.output().find("view:    target visible"), std::string::npos) << bb.output();
+  const std::string events = read_file(dir_ / "run" / "events.log");
+  EXPECT_NE(events.find("waypoint-reached"), std::string::npos) << events;
+}
+
+// A session driven live becomes a regression test: the recording of a realtime session driven
+// through spacenavd, replayed by tick in lockstep, moves the mobile the same way.
+TEST_F(Operator, RecordingOfALiveSessionReplaysInLockstep) {
+  daemon({"wait-client", "motion 350 0 0 0 0 0", "sleep 400", "motion 0 0 -350 0 100 0",
+          "sleep 400", "press 0", "release 0", "motion 0 0 0 0 0 0"});
+  Process& bb = blackboard(scenario("operator-drive.yaml"), "live");
+  Process& op = operator_bridge({"--record", (dir_ / "live.rec").string()});
+  ASSERT_TRUE(bb.wait_output("placed by operator (here)", 20s)) << bb.output() << op.output();
+  ASSERT_TRUE(wait_tick(bb, last_progress_tick(bb.output()).value_or(0) + 20)) << bb.output();
+  bb.kill(SIGINT);
+  ASSERT_EQ(bb.wait_exit(20s), 5) << bb.output();
+  ASSERT_EQ(op.wait_exit(20s), 0) << op.output();
+  const auto live = read_trajectory(dir_ / "live" / "trajectory.csv");
+
+  // The same scene in lockstep, as long as the live run.
+  std::string yaml = read_file(scenario("operator-drive.yaml"));
+  yaml = std::regex_replace(yaml, std::regex("mode: realtime"), "mode: lockstep");
+  yaml = std::regex_replace(yaml, std::regex(R"(max_ticks: \d+)"),
+                            "max_ticks: " + std::to_string(live.back().tick));
+  std::ofstream(dir_ / "lockstep.yaml") << yaml;
+  operator_bridge({"--replay", (dir_ / "live.rec").string()}, "replay");
+  Process& replay = blackboard(dir_ / "lockstep.yaml", "replayed");
+  ASSERT_EQ(replay.wait_exit(60s), 0) << replay.output();
+  const auto replayed = read_trajectory(dir_ / "replayed" / "trajectory.csv");
+  ASSERT_EQ(replayed.size(), live.size());
+  // Every input at the tick it was applied live; a live tick whose answer came too late would
+  // differ by one step, which this run's 20 ms ticks leave no room for.
+  for (std::size_t i = 0; i < live.size(); ++i)
+    for (std::size_t k = 0; k < 3; ++k)
+      EXPECT_NEAR(replayed[i].q[k], live[i].q[k], 1e-9) << "tick " << live[i].tick;
+  const std::string events = read_file(dir_ / "replayed" / "events.log");
+  EXPECT_NE(events.find("placed by operator (here)"), std::string::npos) << events;
+}
+
+// The keyboard of a terminal (here a FIFO): d pushes right, space stops, p places an
+// intermediate target where the mobile stands.
+TEST_F(Operator, KeyboardDrivesTheMobileAndPlacesATarget) {
+  const fs::path fifo = dir_ / "keys";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  Process& bb = blackboard(scenario("operator-drive.yaml"), "run");
+  Process& op = operator_bridge({"--input", "keyboard", "--key-hold", "0.3"}, "operator", fifo);
+  const int keys = ::open(fifo.c_str(), O_WRONLY);
+  ASSERT_GE(keys, 0);
+  ASSERT_TRUE(bb.wait_output("agent 'operator': keyboard", 20s)) << bb.output() << op.output();
+  auto press = [&](const char* k) { ASSERT_EQ(::write(keys, k, 1), 1); };
+  for (int i = 0; i < 5; ++i) {
+    press("d");
+    std::this_thread::sleep_for(100ms);  // a key's auto-repeat, 10 per second
+  }
+  press(" ");
+  press("p");
+  ASSERT_TRUE(bb.wait_output("placed by operator (here)", 20s)) << bb.output();
+  ::close(keys);  // the terminal closes: the bridge zeroes its input and says so
+  ASSERT_TRUE(bb.wait_output("keyboard input closed", 20s)) << bb.output() << op.output();
+  bb.kill(SIGINT);
+  ASSERT_EQ(bb.wait_exit(20s), 5) << bb.output();
+  const auto rows = read_trajectory(dir_ / "run" / "trajectory.csv");
+  EXPECT_GT(rows.back().q[0], 0.1);
+  EXPECT_EQ(rows.back().q[1], 0.0);
+}
+
+TEST_F(Operator, HelpAndBadInput) {
+  Process& help = operator_bridge({"--help"}, "help");
+  EXPECT_EQ(help.wait_exit(10s), 0);
+  EXPECT_NE(help.output().find("--replay"), std::string::npos) << help.output();
+  std::ofstream(dir_ / "bad.rec") << "12 0.5 motion 1 2 3\n";
+  Process& bad = operator_bridge({"--replay", (dir_ / "bad.rec").string()}, "bad");
+  EXPECT_EQ(bad.wait_exit(10s), 2);
+  EXPECT_NE(bad.output().find("bad.rec:1: motion needs six finite axis values"), std::string::npos)
+      << bad.output();
+  Process& map = operator_bridge({"--map", "tq:x"}, "map");
+  EXPECT_EQ(map.wait_exit(10s), 2);
+  EXPECT_NE(map.output().find("unknown axis 'tq'"), std::string::npos) << map.output();
+}
+
+}  // namespace
