@@ -13,6 +13,7 @@ packages=(
   libcli11-dev                                              # command lines
   libspnav-dev                                              # SpaceMouse (spacenavd client)
   libgtest-dev                                              # tests
+  iproute2 nftables                                         # tests: hosts as network namespaces
 )
 
 missing=()

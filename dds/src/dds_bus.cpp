@@ -3,6 +3,7 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
+#include <algorithm>
 #include <array>
 #include <condition_variable>
 #include <cstdlib>
@@ -94,11 +95,15 @@ class Node {
  public:
   explicit Node(const DdsOptions& o) {
     fdds::DomainParticipantQos qos;
+    std::string profile = o.profile_file;
+    if (profile.empty())
+      if (const char* env = std::getenv("DMU_DDS_PROFILE")) profile = env;
+    if (!profile.empty()) qos = profile_qos(profile);
     qos.name(o.participant_name);
     auto& disc = qos.wire_protocol().builtin.discovery_config;
     disc.leaseDuration = kParticipantLease;
     disc.leaseDuration_announcementperiod = kParticipantAnnouncement;
-    if (o.transport != Transport::Builtin) {
+    if (profile.empty() && o.transport != Transport::Builtin) {
       qos.transport().use_builtin_transports = false;
       if (o.transport == Transport::SharedMemory) {
         qos.transport().user_transports.push_back(
@@ -122,6 +127,26 @@ class Node {
   }
 
   ~Node() { close(); }
+
+  // The participant QoS of the profile named "dmu" in a Fast DDS XML file (loaded once per
+  // process: Fast DDS refuses a profile name it has already seen).
+  static fdds::DomainParticipantQos profile_qos(const std::string& file) {
+    static std::mutex mutex;
+    static std::vector<std::string> loaded;
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    std::lock_guard lock(mutex);
+    if (std::find(loaded.begin(), loaded.end(), file) == loaded.end()) {
+      if (factory->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK)
+        throw std::runtime_error("cannot load the DDS profiles file '" + file +
+                                 "' (DMU_DDS_PROFILE): not a readable Fast DDS XML profiles file");
+      loaded.push_back(file);
+    }
+    fdds::DomainParticipantQos qos;
+    if (factory->get_participant_qos_from_profile("dmu", qos) != ReturnCode_t::RETCODE_OK)
+      throw std::runtime_error("the DDS profiles file '" + file +
+                               "' has no <participant profile_name=\"dmu\">");
+    return qos;
+  }
 
   // Deletes every entity. Owners that are also listeners call it first in their destructor,
   // so that no callback runs on members already destroyed.

@@ -21,6 +21,8 @@ target_compile_definitions(dmu_operator_tests PRIVATE
   DMU_OPERATOR_EXE="$<TARGET_FILE:dmu-operator>"
   DMU_BLACKBOARD_EXE="$<TARGET_FILE:dmu-blackboard>"
   DMU_AGENT_EXE="$<TARGET_FILE:dmu-agent>"
-  DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/../scenarios")
+  DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/../scenarios"
+  DMU_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy"
+  DMU_NETNS_HOSTS="${PROJECT_SOURCE_DIR}/deploy/netns-hosts.sh")
 add_dependencies(dmu_operator_tests dmu-fake-spacenavd dmu-operator dmu-blackboard dmu-agent)
 gtest_discover_tests(dmu_operator_tests PROPERTIES LABELS integration TIMEOUT 120)

@@ -320,6 +320,67 @@ TEST_F(Operator, KeyboardDrivesTheMobileAndPlacesATarget) {
   EXPECT_EQ(rows.back().q[1], 0.0);
 }
 
+// A remote operator: the bridge on another host (a network namespace) of a network that carries
+// no multicast joins the session through the unicast peers of a DDS profile like
+// deploy/dds/unicast-peers.xml. Without the profile nothing is discovered there at all.
+TEST_F(Operator, RemoteBridgeJoinsThroughUnicastPeers) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root for network namespaces";
+  std::string ip;
+  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"})
+    if (::access(p, X_OK) == 0) ip = p;
+  if (ip.empty() || std::system("command -v nft > /dev/null") != 0)
+    GTEST_SKIP() << "needs iproute2 and nftables";
+  const std::string hosts = DMU_NETNS_HOSTS;
+  const std::string prefix = "dmuop" + domain_;
+  // A container without CAP_NET_ADMIN cannot make namespaces at all: nothing to test there.
+  const std::string probe = ip + " netns add " + prefix + "-probe 2>/dev/null && " + ip +
+                            " netns del " + prefix + "-probe";
+  if (std::system(probe.c_str()) != 0) GTEST_SKIP() << "this machine cannot make namespaces";
+  const std::string net = domain_;  // one test network per leased domain
+  ASSERT_EQ(std::system((hosts + " up " + prefix + " 2 " + net + " --no-multicast").c_str()), 0);
+  struct Down {
+    std::string cmd;
+    ~Down() { [[maybe_unused]] int rc = std::system(cmd.c_str()); }
+  } down{hosts + " down " + prefix};
+
+  std::string profile = read_file(fs::path(DMU_DEPLOY_DIR) / "dds" / "unicast-peers.xml");
+  profile = std::regex_replace(profile, std::regex("127\\.0\\.0\\.1"), "10.77." + net + ".1");
+  profile = std::regex_replace(profile, std::regex("192\\.0\\.2\\.10"), "10.77." + net + ".2");
+  std::ofstream(dir_ / "peers.xml") << profile;
+  std::string yaml = read_file(scenario("minimum-planar-operator.yaml"));
+  yaml = std::regex_replace(yaml, std::regex("\nstop:"), "\nstartup_timeout: 4\nstop:");
+  std::ofstream(dir_ / "remote.yaml") << yaml;
+
+  auto session = [&](const std::string& name, bool with_profile) {
+    std::vector<std::string> env;
+    if (with_profile) env.push_back("DMU_DDS_PROFILE=" + (dir_ / "peers.xml").string());
+    auto on = [&](int host, std::vector<std::string> argv, const std::string& out) -> Process& {
+      argv.insert(argv.begin(), {ip, "netns", "exec", prefix + "-h" + std::to_string(host)});
+      return spawn(argv, name + "-" + out, env);
+    };
+    Process& bb = on(1,
+                     {DMU_BLACKBOARD_EXE, (dir_ / "remote.yaml").string(), "--domain", domain_,
+                      "--results", (dir_ / name).string()},
+                     "blackboard");
+    on(1, {DMU_AGENT_EXE, "attraction", "--domain", domain_}, "attraction");
+    on(1, {DMU_AGENT_EXE, "repulsion", "--domain", domain_}, "repulsion");
+    Process& op = on(2,
+                     {DMU_OPERATOR_EXE, "--domain", domain_, "--replay",
+                      scenario("operator-minimum.rec").string()},
+                     "operator");
+    const auto code = bb.wait_exit(60s);
+    EXPECT_TRUE(code) << bb.output();
+    return std::pair{code.value_or(-1), bb.output() + op.output()};
+  };
+  const auto [alone, alone_log] = session("multicast-only", false);
+  EXPECT_EQ(alone, 4) << alone_log;  // no agent joined: the network carries no multicast
+  processes_.clear();
+  const auto [remote, remote_log] = session("unicast-peers", true);
+  EXPECT_EQ(remote, 0) << remote_log;
+  const std::string events = read_file(dir_ / "unicast-peers" / "events.log");
+  EXPECT_EQ(Process::occurrences(events, "waypoint-reached"), 2) << events;
+}
+
 TEST_F(Operator, HelpAndBadInput) {
   Process& help = operator_bridge({"--help"}, "help");
   EXPECT_EQ(help.wait_exit(10s), 0);

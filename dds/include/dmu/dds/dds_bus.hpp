@@ -20,6 +20,10 @@ struct DdsOptions {
   int domain = 0;
   Transport transport = Transport::Udp;
   std::string participant_name = "dmu";
+  // A Fast DDS XML profiles file whose participant profile "dmu" gives the transports and
+  // discovery (e.g. deploy/dds/unicast-peers.xml: initial peers for hosts without multicast);
+  // `transport` is then ignored. Empty: $DMU_DDS_PROFILE, else none. The leases stay ours.
+  std::string profile_file;
 };
 
 // Parses "udp", "shm" or "builtin"; throws std::invalid_argument otherwise.

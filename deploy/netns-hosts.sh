@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Test hosts on one machine: N network namespaces joined by veth pairs to a bridge (in a
+# namespace of its own), addresses 10.77.NET.1..N/24 — the project's own test network, routed
+# nowhere. Used by the tests of remote operators (and sessions across hosts) to run processes
+# on "other machines" without other machines.
+#
+#   netns-hosts.sh up PREFIX N NET [--no-multicast]   make PREFIX-h1..PREFIX-hN (NET: 0-255)
+#   netns-hosts.sh down PREFIX                        remove them (and the bridge)
+#   netns-hosts.sh run PREFIX I CMD...                run CMD on host I
+#   netns-hosts.sh addr NET I                         print host I's address
+#
+# --no-multicast drops every multicast packet in and out of each host (nftables), as on
+# networks that do not carry it: DDS discovery then needs unicast peers
+# (deploy/dds/unicast-peers.xml). Needs root, iproute2 and, for --no-multicast, nftables.
+set -euo pipefail
+
+usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+die() { echo "netns-hosts: $*" >&2; exit 1; }
+
+addr() { echo "10.77.$1.$2"; }
+
+up() {
+  local prefix=$1 n=$2 net=$3 multicast=${4:-}
+  [[ $n =~ ^[0-9]+$ && $n -ge 1 && $n -le 200 ]] || die "N must be 1..200, not '$n'"
+  [[ $net =~ ^[0-9]+$ && $net -le 255 ]] || die "NET must be 0..255, not '$net'"
+  [[ $(id -u) -eq 0 ]] || die "needs root (network namespaces)"
+  command -v ip >/dev/null || die "needs iproute2 (ip)"
+  if [[ $multicast == --no-multicast ]]; then command -v nft >/dev/null || die "needs nftables (nft)"; fi
+  down "$prefix" 2>/dev/null || true
+  local sw="$prefix-sw"
+  ip netns add "$sw"
+  ip -n "$sw" link add br0 type bridge
+  ip -n "$sw" link set br0 up
+  for i in $(seq 1 "$n"); do
+    local h="$prefix-h$i"
+    ip netns add "$h"
+    # Interface names are per namespace: the same short names in every host.
+    ip link add "dmu$$-$i" type veth peer name "dmu$$-$i-p"
+    ip link set "dmu$$-$i" netns "$h"
+    ip link set "dmu$$-$i-p" netns "$sw"
+    ip -n "$h" link set "dmu$$-$i" name eth0
+    ip -n "$sw" link set "dmu$$-$i-p" name "p$i"
+    ip -n "$sw" link set "p$i" master br0 up
+    ip -n "$h" addr add "$(addr "$net" "$i")/24" dev eth0
+    ip -n "$h" link set eth0 up
+    ip -n "$h" link set lo up
+    if [[ $multicast == --no-multicast ]]; then
+      ip netns exec "$h" nft -f - <<'EOF'
+table inet dmu_no_multicast {
+  chain out { type filter hook output priority 0; ip daddr 224.0.0.0/4 drop; }
+  chain in { type filter hook input priority 0; ip daddr 224.0.0.0/4 drop; }
+}
+EOF
+    fi
+  done
+}
+
+down() {
+  local prefix=$1
+  for ns in $(ip netns list 2>/dev/null | awk '{print $1}' | grep -E "^$prefix-(h[0-9]+|sw)$" || true); do
+    # Processes left in a host would keep it alive: stop them first.
+    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -9 "$pid" 2>/dev/null || true; done
+    ip netns del "$ns"
+  done
+}
+
+[[ $# -ge 1 ]] || usage
+case $1 in
+  up) [[ $# -ge 4 ]] || usage; up "$2" "$3" "$4" "${5:-}" ;;
+  down) [[ $# -eq 2 ]] || usage; down "$2" ;;
+  run) [[ $# -ge 4 ]] || usage; prefix=$2 i=$3; shift 3; exec ip netns exec "$prefix-h$i" "$@" ;;
+  addr) [[ $# -eq 3 ]] || usage; addr "$2" "$3" ;;
+  -h|--help) usage ;;
+  *) usage ;;
+esac
