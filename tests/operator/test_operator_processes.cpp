@@ -293,6 +293,34 @@ TEST_F(Operator, RecordingOfALiveSessionReplaysInLockstep) {
   EXPECT_NE(events.find("placed by operator (here)"), std::string::npos) << events;
 }
 
+// Several bridges in one session, each driving its own actor or the same one: every
+// contribution is normalised to delta_pos and the blackboard sums them.
+TEST_F(Operator, SeveralBridgesDriveTheirOwnActorOrTheSameOne) {
+  auto recording = [&](const std::string& name, const std::string& lines) {
+    std::ofstream(dir_ / name) << lines;
+    return (dir_ / name).string();
+  };
+  // op-a pushes mobile-a right, op-c pushes it forward until tick 25, op-b pushes mobile-b
+  // forward: spacenavd's +x is right, -z forward.
+  const auto a = recording("a.rec", "0 0 motion 350 0 0 0 0 0\n");
+  const auto b = recording("b.rec", "0 0 motion 0 0 -350 0 0 0\n");
+  const auto c = recording("c.rec", "0 0 motion 0 0 -200 0 0 0\n25 0.5 motion 0 0 0 0 0 0\n");
+  operator_bridge({"--id", "op-a", "--replay", a}, "op-a");
+  operator_bridge({"--id", "op-b", "--replay", b}, "op-b");
+  operator_bridge({"--id", "op-c", "--replay", c}, "op-c");
+  Process& bb = blackboard(scenario("two-operators.yaml"), "run");
+  ASSERT_EQ(bb.wait_exit(60s), 0) << bb.output();
+  const auto rows = read_trajectory(dir_ / "run" / "trajectory.csv");
+  ASSERT_EQ(rows.back().tick, 50u);
+  const auto& q = rows.back().q;  // mobile-a x y theta, mobile-b x y theta
+  EXPECT_NEAR(q[0], 0.50, 1e-9);  // op-a, 50 ticks
+  EXPECT_NEAR(q[1], 0.25, 1e-9);  // op-c, 25 ticks: its own full step, not a share of op-a's
+  EXPECT_NEAR(q[3], 5.00, 1e-9);
+  EXPECT_NEAR(q[4], 0.50, 1e-9);  // op-b, 50 ticks
+  EXPECT_EQ(rows[10].contributors, "op-a;op-b;op-c");
+  EXPECT_EQ(rows[40].contributors, "op-a;op-b");
+}
+
 // The keyboard of a terminal (here a FIFO): d pushes right, space stops, p places an
 // intermediate target where the mobile stands.
 TEST_F(Operator, KeyboardDrivesTheMobileAndPlacesATarget) {
