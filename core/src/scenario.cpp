@@ -118,7 +118,8 @@ class Parser {
     only_keys(
         root,
         {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period", "agent_timeout",
-         "startup_timeout", "stop", "actors", "targets", "goal", "agents", "environment", "task"},
+         "startup_timeout", "stop", "actors", "targets", "goal", "agents", "environment", "task",
+         "waypoints"},
         "the scenario");
     Scenario s;
     s.source = source_;
@@ -305,6 +306,28 @@ class Parser {
       if (!actor.dof_index("x") && !actor.dof_index("y") && !actor.dof_index("z"))
         fail(g, "goal actor '" + goal.actor + "' has no position DOF named x, y or z");
       s.goal = goal;
+    }
+
+    if (const auto wps = root["waypoints"]) {
+      if (!wps.IsSequence()) fail(wps, "waypoints must be a list of {actor, target, tolerance}");
+      for (const auto& w : wps) {
+        only_keys(w, {"actor", "target", "tolerance"}, "a waypoint");
+        Waypoint wp;
+        wp.actor = text(require(w, "actor", "a waypoint"), "waypoint actor");
+        wp.label = text(require(w, "target", "a waypoint"), "waypoint target");
+        wp.tolerance = w["tolerance"] ? positive(w["tolerance"], "waypoint tolerance") : 0.05;
+        const auto ai = s.model.actor_index(wp.actor);
+        if (!ai) fail(w, "waypoint names unknown actor '" + wp.actor + "'");
+        const Actor& actor = s.model.actors[*ai];
+        if (!actor.dof_index("x") || !actor.dof_index("y"))
+          fail(w, "waypoint actor '" + wp.actor + "' has no x and y DOFs");
+        const auto ti = s.model.target_index(wp.label);
+        if (!ti) fail(w, "waypoint names unknown target '" + wp.label + "'");
+        wp.x = s.model.targets[*ti].x;
+        wp.y = s.model.targets[*ti].y;
+        wp.z = s.model.targets[*ti].z;
+        s.waypoints.push_back(wp);
+      }
     }
 
     const auto agents = require(root, "agents", "the scenario");

@@ -526,8 +526,10 @@ struct Session::Impl {
       case ControlCommand::Reset:
         bb.set_configuration(sc.start);
         bb.remove_waypoints("", std::nullopt);
+        for (const auto& w : sc.waypoints) bb.add_waypoint(w);
         progress_reset = true;
-        return "reset to the start configuration";
+        return "reset to the start configuration" +
+               std::string(sc.waypoints.empty() ? "" : " and the scenario's intermediate targets");
       case ControlCommand::Start:
         throw std::invalid_argument("the session is already running");
       case ControlCommand::Stop:
@@ -1037,6 +1039,9 @@ struct Session::Impl {
       out << "path_collision_ticks: " << result.path_collision_ticks << "\n";
     if (!s.scenario_.aspect_guards.empty())
       out << "aspect_held_ticks: " << result.aspect_held_ticks << "\n";
+    out << "controls_applied: " << result.controls_applied << "\n"
+        << "controls_refused: " << result.controls_refused << "\n"
+        << "waypoints_reached: " << result.waypoints_reached << "\n";
     out << "accepted_contributions: " << result.accepted << "\n"
         << "refused:\n";
     for (std::size_t r = 0; r < kRefusalCount; ++r)
@@ -1055,7 +1060,9 @@ Session::Session(Scenario scenario, ServerBus& bus, SessionOptions options)
       options_(std::move(options)),
       blackboard_(scenario_.model, scenario_.start, scenario_.agents,
                   params_for(scenario_, options_)),
-      impl_(std::make_unique<Impl>(*this)) {}
+      impl_(std::make_unique<Impl>(*this)) {
+  for (const auto& w : scenario_.waypoints) blackboard_.add_waypoint(w);
+}
 
 Session::~Session() = default;
 
@@ -1137,6 +1144,9 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
     os << "  " << std::left << std::setw(16) << a.id << std::setw(12) << a.kind << " rate "
        << a.rate << ", " << a.contributions << " contributions, " << a.late << " late, " << a.joins
        << " joins, " << a.losses << " losses" << (a.alive ? "" : " (not alive)") << "\n";
+  if (r.controls_applied + r.controls_refused + r.waypoints_reached > 0)
+    os << "control: " << r.controls_applied << " commands applied, " << r.controls_refused
+       << " refused; " << r.waypoints_reached << " intermediate targets reached\n";
   std::uint64_t refused = 0;
   for (auto n : r.refusals) refused += n;
   os << "refused: " << refused;

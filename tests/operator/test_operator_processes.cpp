@@ -243,6 +243,29 @@ TEST_F(Operator, RecordedOperatorGetsTheAgentsOutOfTheLocalMinimumTheSameWayTwic
   EXPECT_NE(events.find("151\twaypoint-added"), std::string::npos) << events;
 }
 
+// The two local minima and what an intermediate target does for them, without an operator: the
+// scenario's own waypoint (planar, held by the blackboard) or the attraction's via (trap).
+TEST_F(Operator, TheLocalMinimaStallAndTheirIntermediateTargetsSolveThem) {
+  auto run = [&](const std::string& file, std::vector<std::pair<std::string, std::string>> agents) {
+    for (const auto& [kind, id] : agents) agent(kind, id);
+    Process& bb = blackboard(scenario(file), file);
+    const auto code = bb.wait_exit(60s);
+    EXPECT_TRUE(code) << bb.output();
+    return code.value_or(-1);
+  };
+  const std::vector<std::pair<std::string, std::string>> planar = {{"attraction", "attraction"},
+                                                                   {"repulsion", "repulsion"}};
+  const std::vector<std::pair<std::string, std::string>> manikin = {
+      {"attraction", "attraction"}, {"repulsion", "repulsion"}, {"head", "cone"},
+      {"visibility", "visual"}};
+  EXPECT_EQ(run("minimum-planar.yaml", planar), 2);
+  EXPECT_EQ(run("minimum-planar-via.yaml", planar), 0);
+  EXPECT_NE(read_file(dir_ / "minimum-planar-via.yaml" / "events.log").find("waypoint-reached"),
+            std::string::npos);
+  EXPECT_EQ(run("minimum-trap.yaml", manikin), 2);
+  EXPECT_EQ(run("minimum-trap-via.yaml", manikin), 0);
+}
+
 // The manikin behind a cabinet under the aircraft trap: the operator's intermediate target
 // beside the cabinet lets the automatic agents find the view.
 TEST_F(Operator, RecordedOperatorSolvesTheTrapLocalMinimum) {

@@ -1,5 +1,5 @@
 # minimum-planar.yaml with the operator's help: the same mobile, U-shaped obstacle and goal, and
-# attraction passes first through an intermediate target beside the U, at (2.4, 0) (its `via`).
+# attraction passes first through an intermediate target beside the U, at (2.4, 0) (a waypoint).
 # The line start -> via runs below the right arm's end, the line via -> goal above the back
 # wall's right end, so attraction never pushes into the obstacle and repulsion never has to act:
 # the goal (0, 2) is reached collision-free, exit 0, at tick ~304 (~0.3 s, every agent a process).
@@ -28,8 +28,12 @@ targets:
   - {name: goal, position: [0, 2]}
   - {name: via-0, position: [2.4, 0]}   # the operator's intermediate target
 goal: {actor: mobile, target: goal, tolerance: 0.02}
+# The intermediate target as the database holds it (an agent's own `via` would do the same, but
+# a restarted agent would start its list over).
+waypoints:
+  - {actor: mobile, target: via-0, tolerance: 0.05}
 agents:
   - {id: attraction, kind: attraction, actor: mobile, dofs: [x, y, theta], rate: 1,
-     params: {target: goal, via: [via-0]}}
+     params: {target: goal}}
   - {id: repulsion, kind: repulsion, actor: mobile, dofs: [x, y, theta], rate: 1,
      params: {step_translation: 0.05, step_rotation: 5}}

@@ -1337,3 +1337,53 @@ TEST(OperatorSession, ADetourToAnIntermediateTargetLongerThanTheStallWindowIsNoS
 
 }  // namespace
 }  // namespace dmu
+
+namespace dmu {
+namespace {
+
+// The scenario's own intermediate targets start in the database, and a reset brings them back.
+TEST(ScenarioWaypoints, StartInTheDatabaseAndNameWhatIsWrong) {
+  const std::string base = R"(
+name: w
+mode: lockstep
+delta_pos: 0.1
+delta_or: 0.1
+actors:
+  - name: mobile
+    dofs:
+      - {name: x, type: translational, lower: -10, upper: 10}
+      - {name: y, type: translational, lower: -10, upper: 10}
+    start: {x: 0, y: 0}
+targets:
+  - {name: goal, position: [5, 0]}
+  - {name: side, position: [1, 2]}
+goal: {actor: mobile, target: goal, tolerance: 0.1}
+agents:
+  - {id: attraction, kind: attraction, actor: mobile, dofs: [x, y]}
+)";
+  const Scenario s = parse_scenario(base + "waypoints:\n  - {actor: mobile, target: side}\n", "w");
+  ASSERT_EQ(s.waypoints.size(), 1u);
+  EXPECT_EQ(s.waypoints[0].x, 1.0);
+  EXPECT_EQ(s.waypoints[0].y, 2.0);
+  EXPECT_EQ(s.waypoints[0].tolerance, 0.05);
+  auto error = [&](const std::string& extra) {
+    try {
+      parse_scenario(base + extra, "w");
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error("waypoints:\n  - {actor: ghost, target: side}\n").find("unknown actor 'ghost'"),
+            std::string::npos);
+  EXPECT_NE(error("waypoints:\n  - {actor: mobile, target: nowhere}\n")
+                .find("unknown target 'nowhere'"),
+            std::string::npos);
+  EXPECT_NE(error("waypoints:\n  - {actor: mobile, target: side, tolerance: -1}\n")
+                .find("tolerance"),
+            std::string::npos);
+  EXPECT_NE(error("waypoints: 3\n").find("waypoints must be a list"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace dmu

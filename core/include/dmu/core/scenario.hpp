@@ -96,6 +96,9 @@ struct Scenario {
   bool collision_free_path = false;
   std::optional<VisibilityTask> visibility;
   std::vector<AspectGuard> aspect_guards;  // actors[].keep_aspect
+  // Intermediate targets the database starts with (and goes back to on a reset): kept by the
+  // blackboard, so a restarted agent does not start over.
+  std::vector<Waypoint> waypoints;
   StopCriteria stop;
   Timing timing;
 };
