@@ -128,8 +128,7 @@ class Ctl {
   dmu::SessionStatusData status() {
     auto st = bus().status(deadline());
     if (!st)  // connected() needs a status, so this is a blackboard gone meanwhile
-      throw NoBlackboard("the blackboard on DDS domain " + std::to_string(domain_) +
-                         " went away");
+      throw NoBlackboard("the blackboard on DDS domain " + std::to_string(domain_) + " went away");
     return *st;
   }
 
@@ -262,7 +261,8 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
 
   bool watch = false;
-  auto* list = app.add_subcommand("list", "print the agent table (Fig. 13: the master agent window)");
+  auto* list =
+      app.add_subcommand("list", "print the agent table (Fig. 13: the master agent window)");
   list->add_flag("-w,--watch", watch, "reprint it on every change until Ctrl-C");
 
   std::string agent_id;
@@ -308,11 +308,13 @@ int main(int argc, char** argv) {
       "VALUE in the DOF's unit (m, rad) or in degrees with a deg suffix: theta=30deg");
   move->add_option("ARGS", move_args, "[ACTOR] DOF=VALUE...")->required();
 
-  auto* start = app.add_subcommand("start", "start a session held for a start (dmu-blackboard --hold)");
+  auto* start =
+      app.add_subcommand("start", "start a session held for a start (dmu-blackboard --hold)");
   auto* stop = app.add_subcommand("stop", "end the session now (its results are written)");
-  auto* reset = app.add_subcommand(
-      "reset", "back to the start configuration, intermediate targets removed");
-  auto* events = app.add_subcommand("events", "print the blackboard's events as they come, until Ctrl-C");
+  auto* reset =
+      app.add_subcommand("reset", "back to the start configuration, intermediate targets removed");
+  auto* events =
+      app.add_subcommand("events", "print the blackboard's events as they come, until Ctrl-C");
 
   try {
     app.parse(argc, argv);
@@ -366,8 +368,8 @@ int main(int argc, char** argv) {
         c.target = where[0];
       } else {
         if (where.size() < 2)
-          throw BadInput("target add takes a target NAME or X Y [Z], not the number '" +
-                         where[0] + "' alone");
+          throw BadInput("target add takes a target NAME or X Y [Z], not the number '" + where[0] +
+                         "' alone");
         for (std::size_t i = 0; i < where.size(); ++i)
           c.values.push_back(finite_number(where[i], std::string(1, "XYZ"[i])));
       }
@@ -386,8 +388,9 @@ int main(int argc, char** argv) {
       } else {
         const auto i = parse_unsigned(which);
         if (!i || *i > static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))
-          throw BadInput("target remove takes an INDEX (0, 1, ... as `targets` shows) or all, not '" +
-                         which + "'");
+          throw BadInput(
+              "target remove takes an INDEX (0, 1, ... as `targets` shows) or all, not '" + which +
+              "'");
         c.index = static_cast<std::int32_t>(*i);
         if (actor.empty()) {
           // The blackboard counts an index without an actor over every actor's targets;

@@ -301,9 +301,8 @@ int main(int argc, char** argv) {
       if (input_kind == "keyboard") {
         terminal = std::make_unique<RawTerminal>();
         if (!quiet) std::cerr << "dmu-operator: " << kKeyHelp << "\n";
-        reader = std::thread([&] {
-          read_keyboard(*live, reader_stop, key_hold, place_button, next_button);
-        });
+        reader = std::thread(
+            [&] { read_keyboard(*live, reader_stop, key_hold, place_button, next_button); });
       } else {
         reader = std::thread([&] { read_spacemouse(*live, reader_stop, quiet); });
       }

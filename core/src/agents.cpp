@@ -1,13 +1,12 @@
 #include "dmu/core/agents.hpp"
 
-#include "agent_params.hpp"
-
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <numbers>
 
+#include "agent_params.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/visibility.hpp"
 
@@ -427,9 +426,8 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
   }
   // The database's intermediate targets (the operator's) come before the agent's own: the
   // actor's first one is the goal until the blackboard has seen it reached.
-  const auto waypoint =
-      std::find_if(state.waypoints.begin(), state.waypoints.end(),
-                   [&](const Waypoint& w) { return w.actor == p_.actor_name; });
+  const auto waypoint = std::find_if(state.waypoints.begin(), state.waypoints.end(),
+                                     [&](const Waypoint& w) { return w.actor == p_.actor_name; });
   const bool via = waypoint != state.waypoints.end() || next_via_ < p_.via.size();
   double tx = p_.target_x, ty = p_.target_y, tz = p_.target_z;
   if (p_.follow_actor) {

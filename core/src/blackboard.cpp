@@ -228,10 +228,10 @@ SubmitResult Blackboard::submit(const Contribution& c) {
     if (!actor.dof_index("x") || !actor.dof_index("y"))
       return refuse(Refusal::BadWaypoint, "actor '" + actor.name + "' has no x and y");
     if (waypoints_.size() + c.waypoints.size() > params_.limits.max_waypoints)
-      return refuse(Refusal::BadWaypoint,
-                    "the database already holds " + std::to_string(waypoints_.size()) +
-                        " intermediate targets, at most " +
-                        std::to_string(params_.limits.max_waypoints));
+      return refuse(Refusal::BadWaypoint, "the database already holds " +
+                                              std::to_string(waypoints_.size()) +
+                                              " intermediate targets, at most " +
+                                              std::to_string(params_.limits.max_waypoints));
     for (const auto& w : c.waypoints)
       if (!finite_positive(w.tolerance))
         return refuse(Refusal::BadWaypoint, "waypoint '" + w.label + "': tolerance must be > 0");

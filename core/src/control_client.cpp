@@ -48,8 +48,7 @@ std::optional<ControlAnswer> wait_answer(ControlBus& bus, std::string_view issue
 }
 
 std::optional<ControlAnswer> send_and_wait(ControlBus& bus, ControlData command,
-                                           Clock::duration timeout,
-                                           std::string_view default_issuer,
+                                           Clock::duration timeout, std::string_view default_issuer,
                                            std::vector<EventData>* others) {
   if (command.issuer.empty()) command.issuer = std::string(default_issuer);
   if (command.command_id == 0) command.command_id = new_command_id();
@@ -136,8 +135,7 @@ std::string format_waypoints(const std::vector<Waypoint>& waypoints) {
       }
     if (!found) per_actor.emplace_back(w.actor, 1);
     t.add({std::to_string(index), w.actor, number(w.x), number(w.y), number(w.z),
-           number(w.tolerance), w.label.empty() ? "-" : w.label,
-           w.armed ? "yes" : "no"});
+           number(w.tolerance), w.label.empty() ? "-" : w.label, w.armed ? "yes" : "no"});
   }
   return "intermediate targets (the first of an actor is its active one):\n" + t.str("  ");
 }
@@ -154,14 +152,14 @@ std::string format_agent_table(const SessionStatusData& st) {
     t.add({a.id, a.kind, a.actor, a.host.empty() ? "-" : a.host, std::to_string(a.rate),
            a.paused ? "Pause" : "Work", alive_cell(a), std::to_string(a.contributions),
            a.contributions ? std::to_string(a.last_tick) : "-",
-           a.contributions ? number(a.last_size, 3) : "-", std::to_string(a.late),
-           a.message});
+           a.contributions ? number(a.last_size, 3) : "-", std::to_string(a.late), a.message});
   if (st.agents.empty())
     os << "no agents\n";
   else
     os << t.str();
-  os << "Δpos " << number(st.delta_pos) << " m   Δor " << number(st.delta_or * 180 / std::numbers::pi)
-     << " deg   phase " << to_string(st.phase) << "   tick " << st.tick << "\n";
+  os << "Δpos " << number(st.delta_pos) << " m   Δor "
+     << number(st.delta_or * 180 / std::numbers::pi) << " deg   phase " << to_string(st.phase)
+     << "   tick " << st.tick << "\n";
   if (!st.result.empty()) os << "result: " << st.result << "\n";
   os << format_waypoints(st.waypoints);
   return os.str();
@@ -172,7 +170,8 @@ std::string format_event(const EventData& e) {
   os << "tick " << e.tick << "  " << to_string(e.kind);
   if (!e.agent_id.empty()) os << "  [" << e.agent_id << "]";
   os << "  " << e.text;
-  if (e.command_id != 0 || !e.issuer.empty()) os << "  (" << e.issuer << " #" << e.command_id << ")";
+  if (e.command_id != 0 || !e.issuer.empty())
+    os << "  (" << e.issuer << " #" << e.command_id << ")";
   return os.str();
 }
 

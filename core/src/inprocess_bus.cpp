@@ -60,8 +60,7 @@ std::optional<SessionStatusData> InProcessBus::Controller::status(Clock::time_po
 
 std::optional<EventData> InProcessBus::Controller::next_event(Clock::time_point deadline) {
   std::unique_lock lock(bus_.mutex_);
-  if (!bus_.to_agents_cv_.wait_until(lock, deadline,
-                                     [&] { return bus_.events_.size() > next_; }))
+  if (!bus_.to_agents_cv_.wait_until(lock, deadline, [&] { return bus_.events_.size() > next_; }))
     return std::nullopt;
   return bus_.events_[next_++];
 }
@@ -93,9 +92,9 @@ std::optional<StateData> InProcessBus::Agent::next_state(const std::optional<Sta
                                                          Clock::time_point deadline) {
   std::unique_lock lock(bus_.mutex_);
   auto newer = [&] {
-    return bus_.state_ && (!after || bus_.state_->session_id != after->session_id ||
-                           bus_.state_->tick > after->tick ||
-                           bus_.state_->running != after->running);
+    return bus_.state_ &&
+           (!after || bus_.state_->session_id != after->session_id ||
+            bus_.state_->tick > after->tick || bus_.state_->running != after->running);
   };
   if (!bus_.to_agents_cv_.wait_until(lock, deadline, newer)) return std::nullopt;
   return bus_.state_;

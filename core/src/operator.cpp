@@ -22,8 +22,8 @@ std::vector<AxisBinding> default_bindings(const std::vector<std::string>& dofs) 
     int axis;
     double weight;
   };
-  static constexpr Natural natural[] = {{"x", 0, 1.0},     {"y", 2, -1.0},    {"z", 1, 1.0},
-                                        {"roll", 3, 1.0},  {"pitch", 5, -1.0}, {"yaw", 4, 1.0},
+  static constexpr Natural natural[] = {{"x", 0, 1.0},    {"y", 2, -1.0},     {"z", 1, 1.0},
+                                        {"roll", 3, 1.0}, {"pitch", 5, -1.0}, {"yaw", 4, 1.0},
                                         {"theta", 4, 1.0}};
   std::vector<AxisBinding> out;
   for (const auto& n : natural)
@@ -68,8 +68,7 @@ std::vector<AxisBinding> parse_bindings(const std::string& text) {
       b.weight = 1.0;
     } else {
       const auto r = std::from_chars(prefix.data(), prefix.data() + prefix.size(), b.weight);
-      if (r.ec != std::errc{} || r.ptr != prefix.data() + prefix.size() ||
-          !std::isfinite(b.weight))
+      if (r.ec != std::errc{} || r.ptr != prefix.data() + prefix.size() || !std::isfinite(b.weight))
         throw std::invalid_argument("axis map entry '" + item + "': '" + prefix +
                                     "' is not a weight");
     }
@@ -213,9 +212,9 @@ OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
   using namespace agent_params;
   const AgentSpec& spec = d.agents.at(agent);
   const YAML::Node params = parse_params(spec);
-  check_keys(spec, params,
-             {"map", "dead_zone", "sensitivity", "place_button", "next_button", "targets",
-              "tolerance"});
+  check_keys(
+      spec, params,
+      {"map", "dead_zone", "sensitivity", "place_button", "next_button", "targets", "tolerance"});
   OperatorParams p;
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");

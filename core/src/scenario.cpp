@@ -115,12 +115,11 @@ class Parser {
                           std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
     }
     if (!root.IsMap()) fail(root, "a scenario must be a YAML mapping");
-    only_keys(
-        root,
-        {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period", "agent_timeout",
-         "startup_timeout", "stop", "actors", "targets", "goal", "agents", "environment", "task",
-         "waypoints"},
-        "the scenario");
+    only_keys(root,
+              {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period",
+               "agent_timeout", "startup_timeout", "stop", "actors", "targets", "goal", "agents",
+               "environment", "task", "waypoints"},
+              "the scenario");
     Scenario s;
     s.source = source_;
     s.name = identifier(require(root, "name", "the scenario"), "name");

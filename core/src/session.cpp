@@ -185,7 +185,7 @@ struct Session::Impl {
   std::vector<ViewSample> view_samples;
   std::optional<double> cone_radius;
   std::optional<std::size_t> x_dof, y_dof;  // the task actor's root position, for the report
-  std::vector<GoalSample> goal_samples;      // a goal's distance at every tick, for the report
+  std::vector<GoalSample> goal_samples;     // a goal's distance at every tick, for the report
   SessionPhase phase = SessionPhase::WaitingForAgents;
   bool start_requested = false;  // a Start control arrived (with hold_for_start)
   bool progress_reset = false;   // a control moved the mobile: the stall window starts over
@@ -201,8 +201,8 @@ struct Session::Impl {
     if (s.options_.log) *s.options_.log << line << std::endl;
   }
 
-  void event(EventKind kind, const std::string& agent, const std::string& text,
-             double value = 0.0, const ControlData* answers = nullptr) {
+  void event(EventKind kind, const std::string& agent, const std::string& text, double value = 0.0,
+             const ControlData* answers = nullptr) {
     EventData e{s.options_.session_id, bb.tick(), kind, agent, text, value, "", 0};
     if (answers) {
       e.issuer = answers->issuer;
@@ -327,8 +327,8 @@ struct Session::Impl {
       if (st.message != reports[*i].message && st.health == AgentHealth::Working) {
         // An agent's own news (the operator bridge's device lost or back): logged as it comes.
         if (!st.message.empty())
-          log("  tick " + std::to_string(bb.tick()) + ": agent '" + st.agent_id + "': " +
-              st.message);
+          log("  tick " + std::to_string(bb.tick()) + ": agent '" + st.agent_id +
+              "': " + st.message);
         reports[*i].message = st.message;
         publish_status(true);
       }
@@ -400,7 +400,7 @@ struct Session::Impl {
       if (name.empty()) {
         // One actor, or the goal's / task's: the one a user means without naming it.
         if (bb.model().actors.size() == 1) return 0;
-        const std::string main = sc.goal ? sc.goal->actor
+        const std::string main = sc.goal         ? sc.goal->actor
                                  : sc.visibility ? sc.visibility->actor
                                                  : std::string();
         if (const auto a = bb.model().actor_index(main)) return *a;
@@ -465,9 +465,7 @@ struct Session::Impl {
           w.z = c.values.size() > 2 ? c.values[2] : 0.0;
           w.label = c.issuer;
         }
-        w.tolerance = c.tolerance != 0.0 ? c.tolerance
-                      : sc.goal          ? sc.goal->tolerance
-                                         : 0.05;
+        w.tolerance = c.tolerance != 0.0 ? c.tolerance : sc.goal ? sc.goal->tolerance : 0.05;
         bb.add_waypoint(w);
         progress_reset = true;
         std::ostringstream os;
@@ -673,9 +671,8 @@ struct Session::Impl {
                                                    : std::string();
     auto progress = [&](double distance) {
       const auto& wps = bb.waypoints();
-      const auto active = std::find_if(wps.begin(), wps.end(), [&](const Waypoint& w) {
-        return w.actor == main_actor;
-      });
+      const auto active = std::find_if(wps.begin(), wps.end(),
+                                       [&](const Waypoint& w) { return w.actor == main_actor; });
       if (active != wps.end()) distance = bb.waypoint_distance(*active);
       if (!best || distance < *best - sc.stop.stall_epsilon) {
         best = distance;
@@ -828,8 +825,8 @@ struct Session::Impl {
       }
       for (const auto& w : report.waypoints_added) {
         std::ostringstream os;
-        os << "tick " << report.tick << ": intermediate target for '" << w.actor << "' at ("
-           << w.x << ", " << w.y << ", " << w.z << ") placed by " << w.label;
+        os << "tick " << report.tick << ": intermediate target for '" << w.actor << "' at (" << w.x
+           << ", " << w.y << ", " << w.z << ") placed by " << w.label;
         log("  " + os.str());
         event(EventKind::WaypointAdded, "", os.str());
         progress_reset = true;

@@ -373,8 +373,8 @@ msg::Event to_msg(const EventData& e) {
 }
 
 EventData from_msg(const msg::Event& m) {
-  return EventData{m.session_id(), m.tick(),   static_cast<EventKind>(m.kind()),
-                   m.agent_id(),   m.text(),   m.value(),
+  return EventData{m.session_id(), m.tick(),      static_cast<EventKind>(m.kind()),
+                   m.agent_id(),   m.text(),      m.value(),
                    m.issuer(),     m.command_id()};
 }
 

@@ -652,12 +652,12 @@ struct DdsControlBus::Impl : fdds::DataReaderListener {
 
   void on_data_available(fdds::DataReader* reader) override {
     if (reader == session_status_reader) {
-      take_all<msg::SessionStatus>(reader, [&](const msg::SessionStatus& m,
-                                               const fdds::SampleInfo&) {
-        auto st = from_msg(m);
-        std::lock_guard lock(mutex);
-        status = std::move(st);
-      });
+      take_all<msg::SessionStatus>(reader,
+                                   [&](const msg::SessionStatus& m, const fdds::SampleInfo&) {
+                                     auto st = from_msg(m);
+                                     std::lock_guard lock(mutex);
+                                     status = std::move(st);
+                                   });
     } else if (reader == event_reader) {
       take_all<msg::Event>(reader, [&](const msg::Event& m, const fdds::SampleInfo&) {
         auto e = from_msg(m);

@@ -51,8 +51,8 @@ class Ctl : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    lease_ = std::make_unique<DomainLease>(std::string(info->test_suite_name()) + "." +
-                                           info->name());
+    lease_ =
+        std::make_unique<DomainLease>(std::string(info->test_suite_name()) + "." + info->name());
     domain_ = lease_->domain();
     dir_ = fs::temp_directory_path() /
            ("dmu-test-ctl-" + std::string(info->name()) + "-" + std::to_string(getpid()));
@@ -68,8 +68,8 @@ class Ctl : public ::testing::Test {
 
   std::vector<std::string> ctl_argv(const std::vector<std::string>& args,
                                     const std::string& timeout = "5") const {
-    std::vector<std::string> argv = {DMU_CTL_EXE, "--domain", std::to_string(domain_),
-                                     "--timeout", timeout};
+    std::vector<std::string> argv = {DMU_CTL_EXE, "--domain", std::to_string(domain_), "--timeout",
+                                     timeout};
     argv.insert(argv.end(), args.begin(), args.end());
     return argv;
   }
@@ -110,13 +110,13 @@ class Ctl : public ::testing::Test {
   int runs_ = 0;
 };
 
-#define EXPECT_CTL(result, expected_code, text)                                 \
-  do {                                                                          \
-    const CtlResult& r_ = (result);                                             \
-    ASSERT_TRUE(r_.code) << "dmu-ctl did not end:\n" << r_.out;                 \
-    EXPECT_EQ(*r_.code, expected_code) << r_.out;                               \
-    EXPECT_NE(r_.out.find(text), std::string::npos) << "wanted: " << (text)     \
-                                                    << "\ngot:\n" << r_.out;    \
+#define EXPECT_CTL(result, expected_code, text)                                           \
+  do {                                                                                    \
+    const CtlResult& r_ = (result);                                                       \
+    ASSERT_TRUE(r_.code) << "dmu-ctl did not end:\n" << r_.out;                           \
+    EXPECT_EQ(*r_.code, expected_code) << r_.out;                                         \
+    EXPECT_NE(r_.out.find(text), std::string::npos) << "wanted: " << (text) << "\ngot:\n" \
+                                                    << r_.out;                            \
   } while (0)
 
 TEST_F(Ctl, WithoutABlackboardItExitsThreeWithinTheTimeout) {

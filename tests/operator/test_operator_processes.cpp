@@ -99,24 +99,25 @@ class Operator : public ::testing::Test {
     std::string text;
     for (const auto& line : script) text += line + "\n";
     std::ofstream(dir_ / "script.txt") << text;
-    Process& d = spawn({DMU_FAKE_SPACENAVD_EXE, "--socket", socket_, "--script",
-                        (dir_ / "script.txt").string()},
-                       "spacenavd");
+    Process& d = spawn(
+        {DMU_FAKE_SPACENAVD_EXE, "--socket", socket_, "--script", (dir_ / "script.txt").string()},
+        "spacenavd");
     EXPECT_TRUE(d.wait_output("listening on " + socket_, 10s)) << d.output();
     return d;
   }
 
   Process& blackboard(const fs::path& scenario, const std::string& results,
                       std::vector<std::string> extra = {}) {
-    std::vector<std::string> argv = {DMU_BLACKBOARD_EXE, scenario.string(), "--domain", domain_,
-                                     "--results", (dir_ / results).string(), "--progress", "0.1"};
+    std::vector<std::string> argv = {
+        DMU_BLACKBOARD_EXE, scenario.string(),         "--domain",   domain_,
+        "--results",        (dir_ / results).string(), "--progress", "0.1"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return spawn(argv, results);
   }
 
   Process& agent(const std::string& kind, const std::string& id) {
-    return spawn({DMU_AGENT_EXE, kind, "--id", id, "--domain", domain_}, id + "-" + domain_ +
-                                                                              std::to_string(++runs_));
+    return spawn({DMU_AGENT_EXE, kind, "--id", id, "--domain", domain_},
+                 id + "-" + domain_ + std::to_string(++runs_));
   }
 
   Process& operator_bridge(std::vector<std::string> extra, const std::string& name = "operator",
@@ -126,9 +127,7 @@ class Operator : public ::testing::Test {
     return spawn(argv, name, {"SPNAV_SOCKET=" + socket_}, input);
   }
 
-  static fs::path scenario(const std::string& name) {
-    return fs::path(DMU_TEST_SCENARIOS) / name;
-  }
+  static fs::path scenario(const std::string& name) { return fs::path(DMU_TEST_SCENARIOS) / name; }
 
   // A lockstep run of minimum-planar-operator.yaml with the operator replaying `recording`.
   int run_minimum(const fs::path& recording, const std::string& results) {
@@ -207,7 +206,8 @@ TEST_F(Operator, KilledBridgeStopsAtOnceAndIsReportedLost) {
   const auto killed = std::chrono::steady_clock::now();
   const auto killed_at = last_progress_tick(bb.output());
   ASSERT_TRUE(bb.wait_output("agent 'operator' lost", 10s)) << bb.output();
-  const double detect = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  const double detect =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
   EXPECT_LT(detect, 3.0);
   ASSERT_TRUE(wait_tick(bb, *killed_at + 100)) << bb.output();
   bb.kill(SIGINT);
@@ -255,9 +255,10 @@ TEST_F(Operator, TheLocalMinimaStallAndTheirIntermediateTargetsSolveThem) {
   };
   const std::vector<std::pair<std::string, std::string>> planar = {{"attraction", "attraction"},
                                                                    {"repulsion", "repulsion"}};
-  const std::vector<std::pair<std::string, std::string>> manikin = {
-      {"attraction", "attraction"}, {"repulsion", "repulsion"}, {"head", "cone"},
-      {"visibility", "visual"}};
+  const std::vector<std::pair<std::string, std::string>> manikin = {{"attraction", "attraction"},
+                                                                    {"repulsion", "repulsion"},
+                                                                    {"head", "cone"},
+                                                                    {"visibility", "visual"}};
   EXPECT_EQ(run("minimum-planar.yaml", planar), 2);
   EXPECT_EQ(run("minimum-planar-via.yaml", planar), 0);
   EXPECT_NE(read_file(dir_ / "minimum-planar-via.yaml" / "events.log").find("waypoint-reached"),

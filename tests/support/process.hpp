@@ -139,9 +139,7 @@ class DomainLease {
         // then linked into place, which fails if the lock exists): a lock seen half-written
         // would look stale, and two tests would share the domain.
         const std::string mine = path + "." + std::to_string(getpid());
-        {
-          std::ofstream(mine, std::ios::trunc) << getpid();
-        }
+        { std::ofstream(mine, std::ios::trunc) << getpid(); }
         const bool taken = ::link(mine.c_str(), path.c_str()) == 0;
         std::filesystem::remove(mine);
         if (taken) {

@@ -42,7 +42,8 @@ class BlackboardTest : public ::testing::Test {
   static Contribution contrib(std::string agent, std::uint64_t tick,
                               std::vector<std::pair<std::string, double>> deltas,
                               std::string actor = "mobile") {
-    return Contribution{std::move(agent), "s1", tick, std::move(actor), std::move(deltas), {}, "", {}};
+    return Contribution{std::move(agent),  "s1", tick, std::move(actor),
+                        std::move(deltas), {},   "",   {}};
   }
 };
 

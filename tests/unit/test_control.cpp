@@ -6,9 +6,8 @@
 // trajectory row T shows its configuration and row T+1 (the contributions of tick T) the first
 // contributions it governs. Those rules make every check below exact whatever T turns out to be.
 
-#include <unistd.h>
-
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <deque>
@@ -151,7 +150,8 @@ ControlData remove_waypoint(std::int32_t index, std::string actor = "") {
   return d;
 }
 
-ControlData move(std::vector<std::string> dofs, std::vector<double> values, std::string actor = "") {
+ControlData move(std::vector<std::string> dofs, std::vector<double> values,
+                 std::string actor = "") {
   ControlData d = command(ControlCommand::MoveActor);
   d.dofs = std::move(dofs);
   d.values = std::move(values);
@@ -163,12 +163,13 @@ ControlData move(std::vector<std::string> dofs, std::vector<double> values, std:
 class ControlledRun {
  public:
   ControlledRun(const std::string& scenario_text, const std::string& name, bool hold = false,
-      bool start_agents = true)
+                bool start_agents = true)
       : scenario_(parse_scenario(scenario_text, name + ".yaml")), controller_(bus_) {
     SessionOptions o;
     o.session_id = name;
     o.hold_for_start = hold;
-    o.results_dir = fs::temp_directory_path() / ("dmu-ctl-" + name + "-" + std::to_string(getpid()));
+    o.results_dir =
+        fs::temp_directory_path() / ("dmu-ctl-" + name + "-" + std::to_string(getpid()));
     fs::remove_all(o.results_dir);
     results_ = o.results_dir;
     session_ = std::make_unique<Session>(scenario_, server_, o);
@@ -388,30 +389,30 @@ TEST(ControlClient, TheAgentTableIsAligned) {
   st.phase = SessionPhase::Running;
   st.delta_pos = 0.02;
   st.delta_or = 2 * std::numbers::pi / 180;
-  st.agents = {
-      AgentRow{"attraction", "attraction", "mobile", "host-a", 1, false, true, 1200, 1233, 5.25,
-               0, ""},
-      AgentRow{"op", "operator", "mobile", "host-b", 12, true, false, 3, 40, 0.5, 2,
-               "spacenavd lost"},
-      AgentRow{"late-comer", "constant", "arm", "", 3, false, false, 0, 0, 0.0, 0, ""}};
+  st.agents = {AgentRow{"attraction", "attraction", "mobile", "host-a", 1, false, true, 1200, 1233,
+                        5.25, 0, ""},
+               AgentRow{"op", "operator", "mobile", "host-b", 12, true, false, 3, 40, 0.5, 2,
+                        "spacenavd lost"},
+               AgentRow{"late-comer", "constant", "arm", "", 3, false, false, 0, 0, 0.0, 0, ""}};
   Waypoint a{"mobile", 1, -2.5, 0, 0.05, "dmu-ctl@h:1", true};
   Waypoint b{"arm", 0.25, 0, 1, 0.1, "spot", false};
   Waypoint c{"mobile", 3, 4, 0, 0.02, "via", true};
   st.waypoints = {a, b, c};
-  EXPECT_EQ(format_agent_table(st),
-            "session abc (planar)\n"
-            "ID          KIND        ACTOR   HOST    RATE  STATE  ALIVE   CONTRIB  LAST  SIZE  "
-            "LATE  MESSAGE\n"
-            "attraction  attraction  mobile  host-a     1  Work   alive      1200  1233  5.25     0\n"
-            "op          operator    mobile  host-b    12  Pause  LOST          3    40   0.5     2  "
-            "spacenavd lost\n"
-            "late-comer  constant    arm     -          3  Work   absent        0     -     -     0\n"
-            "Δpos 0.02 m   Δor 2 deg   phase running   tick 1234\n"
-            "intermediate targets (the first of an actor is its active one):\n"
-            "  #  ACTOR      X     Y  Z   TOL  LABEL        ARMED\n"
-            "  0  mobile     1  -2.5  0  0.05  dmu-ctl@h:1  yes\n"
-            "  0  arm     0.25     0  1   0.1  spot         no\n"
-            "  1  mobile     3     4  0  0.02  via          yes\n");
+  EXPECT_EQ(
+      format_agent_table(st),
+      "session abc (planar)\n"
+      "ID          KIND        ACTOR   HOST    RATE  STATE  ALIVE   CONTRIB  LAST  SIZE  "
+      "LATE  MESSAGE\n"
+      "attraction  attraction  mobile  host-a     1  Work   alive      1200  1233  5.25     0\n"
+      "op          operator    mobile  host-b    12  Pause  LOST          3    40   0.5     2  "
+      "spacenavd lost\n"
+      "late-comer  constant    arm     -          3  Work   absent        0     -     -     0\n"
+      "Δpos 0.02 m   Δor 2 deg   phase running   tick 1234\n"
+      "intermediate targets (the first of an actor is its active one):\n"
+      "  #  ACTOR      X     Y  Z   TOL  LABEL        ARMED\n"
+      "  0  mobile     1  -2.5  0  0.05  dmu-ctl@h:1  yes\n"
+      "  0  arm     0.25     0  1   0.1  spot         no\n"
+      "  1  mobile     3     4  0  0.02  via          yes\n");
   st.phase = SessionPhase::Stopped;
   st.result = "stopped";
   st.waypoints.clear();
@@ -456,8 +457,8 @@ TEST(Control, PauseStopsAnAgentFromTheNextTickAndWorkResumesIt) {
     // Row k holds the contributions of tick k - 1: spin's stop with the pause's tick p and
     // come back with the work's tick w.
     const bool working = row.tick - 1 < p || row.tick - 1 >= w;
-    EXPECT_EQ(row.has("spin"), working) << "tick " << row.tick << " (paused " << p
-                                        << ", resumed " << w << ")";
+    EXPECT_EQ(row.has("spin"), working)
+        << "tick " << row.tick << " (paused " << p << ", resumed " << w << ")";
     EXPECT_TRUE(row.has("attraction")) << "tick " << row.tick;
   }
   // theta is spin's alone: still from the pause's tick to the work's, moving again after.
@@ -482,7 +483,7 @@ TEST(Control, ARateChangeChangesTheScheduleFromTheNextTick) {
   std::size_t checked_after = 0;
   for (const auto& row : rows) {
     if (row.tick == 0) continue;
-    const std::uint64_t k = row.tick - 1;  // the tick whose contributions the row holds
+    const std::uint64_t k = row.tick - 1;       // the tick whose contributions the row holds
     const bool due = k < a.tick || k % 3 == 0;  // paper Fig. 6: due when k mod rate = 0
     EXPECT_EQ(row.has("spin"), due) << "tick " << k << " (rate 3 from " << a.tick << ")";
     EXPECT_TRUE(row.has("attraction")) << "tick " << k;
@@ -556,9 +557,8 @@ TEST(Control, StartIsRefusedWhenTheSessionIsNotHeld) {
 
 TEST(Control, AHeldSessionTicksOnlyAfterStart) {
   ControlledRun run(kRunning, "held", /*hold=*/true);
-  const SessionStatusData waiting = run.status([](const SessionStatusData& s) {
-    return s.phase == SessionPhase::WaitingForStart;
-  });
+  const SessionStatusData waiting = run.status(
+      [](const SessionStatusData& s) { return s.phase == SessionPhase::WaitingForStart; });
   EXPECT_EQ(waiting.tick, 0u);
   for (const auto& a : waiting.agents) {
     EXPECT_TRUE(a.alive) << a.id;
@@ -672,13 +672,11 @@ void expect_detour_via(const ControlledRun& run, const SessionResult& r, double 
   EXPECT_TRUE(contains(reached_events[0].text, where.str())) << reached_events[0].text;
   // Toward the waypoint: its distance falls at every tick.
   for (std::uint64_t k = 1; k <= reached; ++k)
-    EXPECT_LT(distance(rows[k], wx, wy), distance(rows[k - 1], wx, wy))
-        << "tick " << k;
+    EXPECT_LT(distance(rows[k], wx, wy), distance(rows[k - 1], wx, wy)) << "tick " << k;
   // Then toward the goal (2, 0): its distance falls at every tick until the end.
   const double gx = 2, gy = 0;
   for (std::size_t k = reached + 1; k < rows.size(); ++k)
-    EXPECT_LT(distance(rows[k], gx, gy), distance(rows[k - 1], gx, gy))
-        << "tick " << k;
+    EXPECT_LT(distance(rows[k], gx, gy), distance(rows[k - 1], gx, gy)) << "tick " << k;
   EXPECT_LE(distance(rows.back(), gx, gy), 0.025);
   // The waypoint was the goal before the target: reached before it, and the session ended
   // only with the target reached.

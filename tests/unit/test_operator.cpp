@@ -1376,12 +1376,12 @@ agents:
   };
   EXPECT_NE(error("waypoints:\n  - {actor: ghost, target: side}\n").find("unknown actor 'ghost'"),
             std::string::npos);
-  EXPECT_NE(error("waypoints:\n  - {actor: mobile, target: nowhere}\n")
-                .find("unknown target 'nowhere'"),
-            std::string::npos);
-  EXPECT_NE(error("waypoints:\n  - {actor: mobile, target: side, tolerance: -1}\n")
-                .find("tolerance"),
-            std::string::npos);
+  EXPECT_NE(
+      error("waypoints:\n  - {actor: mobile, target: nowhere}\n").find("unknown target 'nowhere'"),
+      std::string::npos);
+  EXPECT_NE(
+      error("waypoints:\n  - {actor: mobile, target: side, tolerance: -1}\n").find("tolerance"),
+      std::string::npos);
   EXPECT_NE(error("waypoints: 3\n").find("waypoints must be a list"), std::string::npos);
 }
 

@@ -156,10 +156,14 @@ TEST(Session, ControlPausesAndChangesRatesFromTheNextTick) {
   Session session(s, server, options("ctl"));
   AgentThread a(bus, "attraction", "attraction");
   AgentThread d(bus, "drift", "constant");
-  ControlData pause{"test", 1, ControlCommand::PauseAgent, "drift", 0, 0, 0, "", "", {}, {}, 0.0, -1};
-  ControlData rate{"test", 2, ControlCommand::SetRate, "attraction", 2, 0, 0, "", "", {}, {}, 0.0, -1};
-  ControlData bad{"test", 3, ControlCommand::SetRate, "attraction", 0, 0, 0, "", "", {}, {}, 0.0, -1};
-  ControlData ghost{"test", 4, ControlCommand::PauseAgent, "ghost", 0, 0, 0, "", "", {}, {}, 0.0, -1};
+  ControlData pause{"test", 1, ControlCommand::PauseAgent, "drift", 0, 0, 0, "", "", {}, {},
+                    0.0,    -1};
+  ControlData rate{"test", 2, ControlCommand::SetRate, "attraction", 2, 0, 0, "", "", {}, {},
+                   0.0,    -1};
+  ControlData bad{"test", 3, ControlCommand::SetRate, "attraction", 0, 0, 0, "", "", {}, {},
+                  0.0,    -1};
+  ControlData ghost{"test", 4, ControlCommand::PauseAgent, "ghost", 0, 0, 0, "", "", {}, {},
+                    0.0,    -1};
   bus.inject(pause);
   bus.inject(rate);
   bus.inject(bad);

@@ -101,10 +101,10 @@ struct SubmitResult {
 };
 
 struct StepReport {
-  std::uint64_t tick = 0;                 // the tick whose contributions were applied
-  std::vector<std::size_t> contributors;  // agent indices, in id order
-  bool clamped = false;                   // some DOF hit a limit
-  std::vector<std::size_t> aspect_held;   // guards (indices) whose chain kept its joints
+  std::uint64_t tick = 0;                   // the tick whose contributions were applied
+  std::vector<std::size_t> contributors;    // agent indices, in id order
+  bool clamped = false;                     // some DOF hit a limit
+  std::vector<std::size_t> aspect_held;     // guards (indices) whose chain kept its joints
   std::vector<Waypoint> waypoints_reached;  // removed from the database at this tick
   std::vector<Waypoint> waypoints_added;    // placed by the tick's contributions
   std::size_t waypoints_dropped = 0;        // placements that found the list full

@@ -36,7 +36,8 @@ struct StateData {
   double delta_pos = 0.0;
   double delta_or = 0.0;
   bool running = true;
-  std::vector<Waypoint> waypoints;  // the intermediate targets, in order (an actor's first is active)
+  std::vector<Waypoint>
+      waypoints;  // the intermediate targets, in order (an actor's first is active)
 };
 
 enum class AgentHealth : std::uint8_t { Starting, Working, Leaving, Failed };
@@ -98,8 +99,8 @@ enum class EventKind : std::uint8_t {
   Stall,
   MaxTicks,
   SessionStopped,
-  PathCollision,  // goal.collision_free_path: the goal actor collided on the way
-  AspectHeld,     // keep_aspect: a chain's joints were held for a tick
+  PathCollision,   // goal.collision_free_path: the goal actor collided on the way
+  AspectHeld,      // keep_aspect: a chain's joints were held for a tick
   WaypointAdded,   // an intermediate target placed (by an agent's contribution or control)
   WaypointReached  // an actor reached its active intermediate target
 };

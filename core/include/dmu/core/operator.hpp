@@ -33,7 +33,7 @@ struct OperatorMapping {
   // Device units, after sensitivity: smaller deflections count as none (a SpaceMouse at rest
   // reads a few units off zero).
   double dead_zone = 20.0;
-  double sensitivity = 1.0;  // scales the device's values before the dead zone
+  double sensitivity = 1.0;             // scales the device's values before the dead zone
   std::optional<int> place_button = 0;  // places an intermediate target where the actor is
   std::optional<int> next_button = 1;   // places the next intermediate target of the list
 };
