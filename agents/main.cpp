@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   app.add_option(
          "--transport", transport,
-         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
+         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp); "
+         "$DMU_DDS_PROFILE, a Fast DDS XML profiles file (deploy/dds/), replaces it")
       ->check(CLI::IsMember({"udp", "shm", "builtin"}));
   app.add_flag("--linger", linger, "stay for the next session instead of exiting when one ends");
   app.add_flag("-q,--quiet", quiet, "print errors only");

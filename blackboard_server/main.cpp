@@ -71,7 +71,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   app.add_option(
          "--transport", transport,
-         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
+         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp); "
+         "$DMU_DDS_PROFILE, a Fast DDS XML profiles file (deploy/dds/), replaces it")
       ->check(CLI::IsMember({"udp", "shm", "builtin"}));
   app.add_option("--results", results,
                  "results folder (default: results/<scenario>-<date>-<session>)");

@@ -14,7 +14,7 @@
 # (deploy/dds/unicast-peers.xml). Needs root, iproute2 and, for --no-multicast, nftables.
 set -euo pipefail
 
-usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 die() { echo "netns-hosts: $*" >&2; exit 1; }
 
 addr() { echo "10.77.$1.$2"; }
@@ -70,6 +70,6 @@ case $1 in
   down) [[ $# -eq 2 ]] || usage; down "$2" ;;
   run) [[ $# -ge 4 ]] || usage; prefix=$2 i=$3; shift 3; exec ip netns exec "$prefix-h$i" "$@" ;;
   addr) [[ $# -eq 3 ]] || usage; addr "$2" "$3" ;;
-  -h|--help) usage ;;
+  -h|--help) usage 0 ;;
   *) usage ;;
 esac

@@ -6,7 +6,8 @@
 # lock file in /tmp, held while the session runs), so that sessions on one host never meet.
 # Those domains' UDP ports stay below Linux's ephemeral port range (docs/architecture.md).
 # An agent of kind operator runs as dmu-operator with the options in $DMU_OPERATOR (default: the
-# SpaceMouse through spacenavd), e.g. DMU_OPERATOR="--input keyboard" or "--replay FILE".
+# SpaceMouse through spacenavd), e.g. DMU_OPERATOR="--replay FILE"; DMU_OPERATOR=none starts
+# none (run dmu-operator yourself: in another terminal for the keyboard, or on another host).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bb="$root/build/blackboard_server/dmu-blackboard"
@@ -34,7 +35,10 @@ cleanup() { ((${#pids[@]})) && kill "${pids[@]}" 2>/dev/null; wait 2>/dev/null |
 trap cleanup EXIT INT TERM
 for line in "${agents[@]}"; do
   read -r kind id <<<"$line"
-  if [[ $kind == operator ]]; then
+  if [[ $kind == operator && ${DMU_OPERATOR:-} == none ]]; then
+    echo "run-scenario: start the operator yourself: build/operator_bridge/dmu-operator --id $id (DMU_DOMAIN=$DMU_DOMAIN)"
+    continue
+  elif [[ $kind == operator ]]; then
     # shellcheck disable=SC2086  # DMU_OPERATOR is a list of options
     "$operator" --id "$id" ${DMU_OPERATOR:-} &
   else

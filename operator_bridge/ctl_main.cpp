@@ -254,7 +254,9 @@ int main(int argc, char** argv) {
   double timeout = 5.0;
   app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
-  app.add_option("--transport", transport, "DDS transport: udp (default), shm, builtin (shm + udp)")
+  app.add_option("--transport", transport,
+                 "DDS transport: udp (default), shm, builtin (shm + udp); $DMU_DDS_PROFILE, a "
+                 "Fast DDS XML profiles file (deploy/dds/), replaces it")
       ->check(CLI::IsMember({"udp", "shm", "builtin"}));
   app.add_option("--timeout", timeout,
                  "seconds to wait for the blackboard, then for its answer (default 5)")

@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <fstream>
@@ -123,6 +124,7 @@ void read_keyboard(dmu::LiveInput& input, const std::atomic<bool>& stop, double 
     if (n > 0 && (p.revents & (POLLIN | POLLHUP))) {
       char buf[64];
       const ssize_t got = ::read(STDIN_FILENO, buf, sizeof buf);
+      if (got < 0 && (errno == EINTR || errno == EAGAIN)) continue;
       if (got <= 0) {
         input.lost("keyboard input closed: input zeroed");
         return;
@@ -181,6 +183,7 @@ int main(int argc, char** argv) {
   std::string map;
   double dead_zone = -1;
   double sensitivity = -1;
+  double crosstalk = -1;
   double key_hold = 0.5;
   int domain = -1;
   std::string transport = "udp";
@@ -202,6 +205,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--sensitivity", sensitivity, "scales the device's values before the dead zone")
       ->check(CLI::Range(1e-6, 1e6));
+  app.add_option("--crosstalk", crosstalk,
+                 "drop translation or rotation when it is below this fraction of the other "
+                 "(a SpaceMouse's crosstalk; default the scenario's, else 0.3; 0 keeps both)")
+      ->check(CLI::Range(0.0, 0.99));
   app.add_option("--key-hold", key_hold,
                  "keyboard: seconds a key press holds its axis (auto-repeat extends it)")
       ->check(CLI::Range(0.05, 10.0));
@@ -209,12 +216,18 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   app.add_option(
          "--transport", transport,
-         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp)")
+         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp); "
+         "$DMU_DDS_PROFILE, a Fast DDS XML profiles file (deploy/dds/), replaces it")
       ->check(CLI::IsMember({"udp", "shm", "builtin"}));
   app.add_flag("--linger", linger, "stay for the next session instead of exiting when one ends");
   app.add_flag("-q,--quiet", quiet, "print errors only");
   CLI11_PARSE(app, argc, argv);
 
+  if (linger && (!replay.empty() || !record.empty())) {
+    std::cerr << "dmu-operator: --linger cannot go with --replay or --record: a recording is of "
+                 "one session (its ticks start at 0)\n";
+    return 2;
+  }
   std::vector<dmu::AxisBinding> bindings;
   try {
     if (!map.empty()) bindings = dmu::parse_bindings(map);
@@ -283,6 +296,7 @@ int main(int argc, char** argv) {
       if (!bindings.empty()) p.mapping.axes = bindings;
       if (dead_zone >= 0) p.mapping.dead_zone = dead_zone;
       if (sensitivity > 0) p.mapping.sensitivity = sensitivity;
+      if (crosstalk >= 0) p.mapping.crosstalk = crosstalk;
       place_button = p.mapping.place_button.value_or(0);
       next_button = p.mapping.next_button.value_or(1);
       if (!quiet) {

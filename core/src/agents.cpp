@@ -418,6 +418,10 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
   auto offset = [&](double tx, double ty, double tz) {
     return Eigen::Vector3d(p_.x ? tx - px : 0.0, p_.y ? ty - py : 0.0, p_.z ? tz - pz : 0.0);
   };
+  if (state.resets != resets_) {  // back at the start: the via list too
+    resets_ = state.resets;
+    next_via_ = 0;
+  }
   // Intermediate targets first, in order, each passed once within via_tolerance.
   while (next_via_ < p_.via.size()) {
     const auto& v = p_.via[next_via_];
@@ -655,6 +659,10 @@ void IkAgent::compute(const StateData& state, Contribution& out) {
     p_.target.position = root_pose(actors_[*p_.on_actor], state.q.at(*p_.on_actor)) * p_.on_point;
   const IkError e = ik_error(actor, q, p_.target);
   const int aspect = chain_aspect(actor, q, p_.dofs, p_.target);
+  if (state.moves != moves_) {  // a control moved the arm: its aspect is the new one's
+    moves_ = state.moves;
+    aspect_.reset();
+  }
   if (!aspect_) aspect_ = aspect;
   out.diagnostics.emplace_back("position_error", e.position);
   out.diagnostics.emplace_back("orientation_error", e.orientation);

@@ -39,8 +39,6 @@ std::string_view to_string(Refusal r) {
       return "agent not alive";
     case Refusal::WrongOrigin:
       return "sent by another process than the agent's";
-    case Refusal::BadWaypoint:
-      return "invalid intermediate target";
   }
   return "?";
 }
@@ -143,6 +141,7 @@ Blackboard::Blackboard(SceneModel model, Configuration start, std::vector<AgentS
   origin_.resize(agents_.size());
   pending_.resize(agents_.size());
   pending_waypoints_.resize(agents_.size());
+  pending_dropped_.resize(agents_.size());
   answered_.assign(agents_.size(), false);
   for (std::size_t i = 0; i < agents_.size(); ++i)
     pending_[i].delta.assign(model_.actors[agent_actor_[i]].dofs.size(), 0.0);
@@ -223,19 +222,6 @@ SubmitResult Blackboard::submit(const Contribution& c) {
   const Actor& actor = model_.actors[actor_index];
   if (c.actor != actor.name)
     return refuse(Refusal::WrongActor, "'" + c.actor + "' instead of '" + actor.name + "'");
-  // Refused here rather than dropped at the step: the sender learns why.
-  if (!c.waypoints.empty()) {
-    if (!actor.dof_index("x") || !actor.dof_index("y"))
-      return refuse(Refusal::BadWaypoint, "actor '" + actor.name + "' has no x and y");
-    if (waypoints_.size() + c.waypoints.size() > params_.limits.max_waypoints)
-      return refuse(Refusal::BadWaypoint, "the database already holds " +
-                                              std::to_string(waypoints_.size()) +
-                                              " intermediate targets, at most " +
-                                              std::to_string(params_.limits.max_waypoints));
-    for (const auto& w : c.waypoints)
-      if (!finite_positive(w.tolerance))
-        return refuse(Refusal::BadWaypoint, "waypoint '" + w.label + "': tolerance must be > 0");
-  }
   seen_.assign(actor.dofs.size(), false);
   index_.clear();
   for (const auto& [name, value] : c.deltas) {
@@ -252,8 +238,23 @@ SubmitResult Blackboard::submit(const Contribution& c) {
   std::fill(delta.begin(), delta.end(), 0.0);
   for (std::size_t k = 0; k < index_.size(); ++k) delta[index_[k]] = c.deltas[k].second;
   normalise(actor, delta, params_.delta_pos, params_.delta_or);
-  pending_waypoints_[agent] = c.waypoints;
-  for (auto& w : pending_waypoints_[agent]) w.actor = actor.name;
+  // A placement the database cannot take is dropped with its reason, the motion still applies:
+  // refusing the whole contribution would cost the operator the tick's motion too.
+  pending_waypoints_[agent].clear();
+  pending_dropped_[agent].clear();
+  for (const auto& w : c.waypoints) {
+    std::string why;
+    if (!actor.dof_index("x") || !actor.dof_index("y"))
+      why = "actor '" + actor.name + "' has no x and y";
+    else if (!finite_positive(w.tolerance))
+      why = "its tolerance must be > 0";
+    if (why.empty()) {
+      pending_waypoints_[agent].push_back(w);
+      pending_waypoints_[agent].back().actor = actor.name;
+    } else {
+      pending_dropped_[agent].push_back(why);
+    }
+  }
   answered_[agent] = true;
   ++accepted_;
   return {};
@@ -288,7 +289,8 @@ StepReport Blackboard::step() {
       q[d] += delta[d];
       moves = moves || delta[d] != 0.0;
     }
-    if (moves || !pending_waypoints_[i].empty()) report.contributors.push_back(i);
+    if (moves || !pending_waypoints_[i].empty() || !pending_dropped_[i].empty())
+      report.contributors.push_back(i);
     answered_[i] = false;
   }
   for (std::size_t a = 0; a < q_.size(); ++a) clamp(a, q_[a], &report.clamped);
@@ -323,17 +325,18 @@ StepReport Blackboard::step() {
     }
   }
   for (std::size_t i = 0; i < agents_.size(); ++i) {
+    for (const auto& why : pending_dropped_[i])
+      report.waypoints_dropped.emplace_back(agents_[i].id, why);
     for (auto& w : pending_waypoints_[i]) {
       try {
         add_waypoint(w);
         report.waypoints_added.push_back(waypoints_.back());
-      } catch (const std::invalid_argument&) {
-        // Only a list filled by several agents at the same tick gets here (submit checked
-        // the rest): the placement is dropped, the motion applies.
-        ++report.waypoints_dropped;
+      } catch (const std::invalid_argument& e) {
+        report.waypoints_dropped.emplace_back(agents_[i].id, e.what());  // e.g. a full list
       }
     }
     pending_waypoints_[i].clear();
+    pending_dropped_[i].clear();
   }
   ++tick_;
   return report;
@@ -393,6 +396,7 @@ bool Blackboard::set_paused(std::string_view agent, bool paused) {
   if (paused) {
     answered_[*i] = false;
     pending_waypoints_[*i].clear();
+    pending_dropped_[*i].clear();
   }
   return true;
 }
@@ -418,6 +422,7 @@ void Blackboard::set_alive(std::size_t agent, bool alive) {
   if (!alive) {
     answered_[agent] = false;
     pending_waypoints_[agent].clear();
+    pending_dropped_[agent].clear();
   }
 }
 

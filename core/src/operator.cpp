@@ -68,7 +68,8 @@ std::vector<AxisBinding> parse_bindings(const std::string& text) {
       b.weight = 1.0;
     } else {
       const auto r = std::from_chars(prefix.data(), prefix.data() + prefix.size(), b.weight);
-      if (r.ec != std::errc{} || r.ptr != prefix.data() + prefix.size() || !std::isfinite(b.weight))
+      if (r.ec != std::errc{} || r.ptr != prefix.data() + prefix.size() ||
+          !std::isfinite(b.weight) || std::abs(b.weight) > 1e3)
         throw std::invalid_argument("axis map entry '" + item + "': '" + prefix +
                                     "' is not a weight");
     }
@@ -86,12 +87,21 @@ std::vector<AxisBinding> parse_bindings(const std::string& text) {
 
 void LiveInput::push(const InputEvent& e) {
   std::lock_guard lock(mutex_);
-  queue_.push_back(e);
+  // A device sends motions far faster than the agent takes them, and only the latest counts;
+  // presses are kept (each may place a target), the oldest going first past a bound.
+  if (e.kind == InputKind::Motion && !queue_.empty() && queue_.back().kind == InputKind::Motion)
+    queue_.back() = e;
+  else
+    queue_.push_back(e);
+  if (queue_.size() > kMaxQueued) queue_.pop_front();
 }
 
 void LiveInput::lost(const std::string& why) {
   std::lock_guard lock(mutex_);
-  queue_.push_back(InputEvent{});  // zero motion: a lost device moves nothing
+  if (!queue_.empty() && queue_.back().kind == InputKind::Motion)
+    queue_.back() = InputEvent{};  // zero motion: a lost device moves nothing
+  else
+    queue_.push_back(InputEvent{});
   status_ = why;
 }
 
@@ -154,6 +164,10 @@ void OperatorAgent::compute(const StateData& state, Contribution& out) {
   source_.take(state.tick, events_);
   const auto now = std::chrono::steady_clock::now();
   if (!record_start_) record_start_ = now;
+  if (state.resets != resets_) {  // a reset session starts the operator's list over
+    resets_ = state.resets;
+    next_target_ = 0;
+  }
   const auto& q = state.q.at(p_.actor);
   for (const auto& e : events_) {
     if (record_) {
@@ -186,11 +200,24 @@ void OperatorAgent::compute(const StateData& state, Contribution& out) {
     }
   }
   if (record_ && !events_.empty()) record_->flush();  // a killed bridge keeps its recording
+  // Per group (translation, rotation) the strongest deflection beyond the dead zone: the
+  // blackboard normalises each group to a full step, so a SpaceMouse's crosstalk (a little
+  // twist while pushing) would turn the actor at full speed unless the weak group is dropped.
+  std::array<double, 2> strongest{};
+  auto rotational = [&](const std::string& dof) {
+    const auto d = actor_.dof_index(dof);
+    return d && actor_.dofs[*d].kind == DofKind::Rotational;
+  };
   for (std::size_t k = 0; k < p_.mapping.axes.size(); ++k) {
     const AxisBinding& b = p_.mapping.axes[k];
-    const double v = axes_[static_cast<std::size_t>(b.axis)] * p_.mapping.sensitivity;
+    // Clamped like a recording's values: no device can make the sums overflow.
+    const double v =
+        std::clamp(axes_[static_cast<std::size_t>(b.axis)], -kMaxAxisValue, kMaxAxisValue) *
+        p_.mapping.sensitivity;
     if (std::abs(v) <= p_.mapping.dead_zone || !dof_of_binding_[k]) continue;
     const double beyond = v - std::copysign(p_.mapping.dead_zone, v);
+    auto& group = strongest[rotational(b.dof) ? 1 : 0];
+    group = std::max(group, std::abs(beyond));
     auto it = std::find_if(out.deltas.begin(), out.deltas.end(),
                            [&](const auto& d) { return d.first == b.dof; });
     if (it == out.deltas.end())
@@ -198,9 +225,17 @@ void OperatorAgent::compute(const StateData& state, Contribution& out) {
     else
       it->second += b.weight * beyond;
   }
-  std::erase_if(out.deltas, [](const auto& d) { return d.second == 0.0; });
+  const double ratio = p_.mapping.crosstalk;
+  const bool drop_translation = strongest[0] < ratio * strongest[1];
+  const bool drop_rotation = strongest[1] < ratio * strongest[0];
+  std::erase_if(out.deltas, [&](const auto& d) {
+    return d.second == 0.0 || (rotational(d.first) ? drop_rotation : drop_translation);
+  });
   double sum = 0.0;
-  for (double a : axes_) sum += a * a;
+  for (double a : axes_) {
+    const double c = std::clamp(a, -kMaxAxisValue, kMaxAxisValue);
+    sum += c * c;
+  }
   out.diagnostics.emplace_back("deflection", std::sqrt(sum));
 }
 
@@ -212,9 +247,9 @@ OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
   using namespace agent_params;
   const AgentSpec& spec = d.agents.at(agent);
   const YAML::Node params = parse_params(spec);
-  check_keys(
-      spec, params,
-      {"map", "dead_zone", "sensitivity", "place_button", "next_button", "targets", "tolerance"});
+  check_keys(spec, params,
+             {"map", "dead_zone", "sensitivity", "crosstalk", "place_button", "next_button",
+              "targets", "tolerance"});
   OperatorParams p;
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
@@ -241,6 +276,11 @@ OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
     p.mapping.sensitivity = param_number(spec, params["sensitivity"], "sensitivity");
     if (p.mapping.sensitivity <= 0)
       throw AgentConfigError("agent '" + spec.id + "': sensitivity must be > 0");
+  }
+  if (params["crosstalk"]) {
+    p.mapping.crosstalk = param_number(spec, params["crosstalk"], "crosstalk");
+    if (p.mapping.crosstalk < 0 || p.mapping.crosstalk >= 1)
+      throw AgentConfigError("agent '" + spec.id + "': crosstalk must be in [0, 1)");
   }
   auto button = [&](const char* key, std::optional<int>& out) {
     if (!params[key]) return;

@@ -47,7 +47,9 @@ std::vector<RecordedEvent> parse_recording(std::istream& in, const std::string& 
     if (kind == "motion") {
       e.event.kind = InputKind::Motion;
       for (auto& a : e.event.axes)
-        if (!(words >> a) || !std::isfinite(a)) fail("motion needs six finite axis values");
+        if (!(words >> a) || !std::isfinite(a) || std::abs(a) > kMaxAxisValue)
+          fail("motion needs six finite axis values within +-" +
+               std::to_string(static_cast<int>(kMaxAxisValue)));
     } else if (kind == "press" || kind == "release") {
       e.event.kind = kind == "press" ? InputKind::Press : InputKind::Release;
       if (!(words >> e.event.button) || e.event.button < 0 || e.event.button > 63)

@@ -309,6 +309,9 @@ class Parser {
 
     if (const auto wps = root["waypoints"]) {
       if (!wps.IsSequence()) fail(wps, "waypoints must be a list of {actor, target, tolerance}");
+      if (wps.size() > Limits{}.max_waypoints)
+        fail(wps, "at most " + std::to_string(Limits{}.max_waypoints) +
+                      " waypoints (the blackboard keeps no more)");
       for (const auto& w : wps) {
         only_keys(w, {"actor", "target", "tolerance"}, "a waypoint");
         Waypoint wp;

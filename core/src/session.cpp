@@ -141,6 +141,35 @@ int exit_code(const Scenario& scenario, const SessionResult& result) {
 
 namespace {
 
+// Text from the wire for a log line or events.log: control characters would forge lines and
+// fields (events.log is tab-separated), so they become '?'; overlong text is cut.
+std::string printable(std::string_view text, std::size_t max = 512) {
+  std::string out(text.substr(0, max));
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  if (text.size() > max) out += "...";
+  return out;
+}
+
+// Why a control message cannot even be looked at (empty: it can). Fast DDS 2.9 enforces no
+// IDL bound, so a controller could send anything.
+std::string malformed(const ControlData& c, const Limits& limits) {
+  auto bad_name = [&](const std::string& s) {
+    if (s.size() > limits.max_name_length) return true;
+    for (char ch : s)
+      if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) return true;
+    return false;
+  };
+  if (bad_name(c.issuer) || bad_name(c.agent_id) || bad_name(c.actor) || bad_name(c.target))
+    return "a name is longer than " + std::to_string(limits.max_name_length) +
+           " characters or holds control characters";
+  if (c.dofs.size() > limits.max_deltas || c.values.size() > limits.max_deltas)
+    return "more than " + std::to_string(limits.max_deltas) + " DOFs or values";
+  for (const auto& d : c.dofs)
+    if (bad_name(d)) return "a DOF name is too long or holds control characters";
+  return {};
+}
+
 BlackboardParams params_for(const Scenario& s, const SessionOptions& o) {
   BlackboardParams p;
   p.session_id = o.session_id;
@@ -198,7 +227,7 @@ struct Session::Impl {
   }
 
   void log(const std::string& line) const {
-    if (s.options_.log) *s.options_.log << line << std::endl;
+    if (s.options_.log) *s.options_.log << printable(line, 4096) << std::endl;
   }
 
   void event(EventKind kind, const std::string& agent, const std::string& text, double value = 0.0,
@@ -210,8 +239,9 @@ struct Session::Impl {
     }
     s.bus_.publish_event(e);
     if (events.is_open()) {
-      events << e.tick << '\t' << to_string(kind) << '\t' << agent << '\t' << text;
-      if (answers) events << '\t' << answers->issuer << '#' << answers->command_id;
+      events << e.tick << '\t' << to_string(kind) << '\t' << printable(agent) << '\t'
+             << printable(text);
+      if (answers) events << '\t' << printable(answers->issuer) << '#' << answers->command_id;
       events << '\n';
     }
   }
@@ -323,13 +353,13 @@ struct Session::Impl {
         lose(*i, st.health == AgentHealth::Failed ? "failed: " + st.message : "left");
         return;
       }
-      reports[*i].host = st.host;
-      if (st.message != reports[*i].message && st.health == AgentHealth::Working) {
+      reports[*i].host = printable(st.host, 128);
+      if (printable(st.message) != reports[*i].message && st.health == AgentHealth::Working) {
         // An agent's own news (the operator bridge's device lost or back): logged as it comes.
         if (!st.message.empty())
           log("  tick " + std::to_string(bb.tick()) + ": agent '" + st.agent_id +
               "': " + st.message);
-        reports[*i].message = st.message;
+        reports[*i].message = printable(st.message);
         publish_status(true);
       }
       // An agent counts from the moment it has bound to the session (Working): before that
@@ -359,6 +389,14 @@ struct Session::Impl {
     } else if (auto* gone = std::get_if<AgentGone>(&input)) {
       if (const auto i = bb.agent_index(gone->agent_id)) lose(*i, gone->why);
     } else if (auto* ctl = std::get_if<ControlData>(&input)) {
+      if (const auto why = malformed(*ctl, bb.limits()); !why.empty()) {
+        ++result.controls_refused;
+        ControlData answer = *ctl;  // answered with what can be shown of its issuer
+        answer.issuer = printable(ctl->issuer, bb.limits().max_name_length);
+        log("  tick " + std::to_string(bb.tick()) + ": refused a control message: " + why);
+        event(EventKind::ControlRefused, "", "malformed control message: " + why, 0.0, &answer);
+        return;
+      }
       if (ctl->command == ControlCommand::Stop) {
         stop_now = true;
         ++result.controls_applied;
@@ -462,7 +500,11 @@ struct Session::Impl {
             throw std::invalid_argument("an intermediate target needs x y [z] or a target name");
           w.x = c.values[0];
           w.y = c.values[1];
-          w.z = c.values.size() > 2 ? c.values[2] : 0.0;
+          // Without z, the actor's own height: a part carried at some height is not sent to
+          // the floor by a target given on a plan.
+          const std::size_t a = actor_named(c.actor);
+          const auto zd = bb.model().actors[a].dof_index("z");
+          w.z = c.values.size() > 2 ? c.values[2] : zd ? bb.configuration()[a][*zd] : 0.0;
           w.label = c.issuer;
         }
         w.tolerance = c.tolerance != 0.0 ? c.tolerance : sc.goal ? sc.goal->tolerance : 0.05;
@@ -509,6 +551,7 @@ struct Session::Impl {
         }
         bb.set_configuration(std::move(q));
         progress_reset = true;
+        ++result.moves;
         // What the DOFs became: limits clamp, continuous angles wrap.
         std::ostringstream os;
         os << "moved '" << actor.name << "':";
@@ -526,6 +569,11 @@ struct Session::Impl {
         bb.remove_waypoints("", std::nullopt);
         for (const auto& w : sc.waypoints) bb.add_waypoint(w);
         progress_reset = true;
+        ++result.moves;
+        ++result.resets;
+        // The path starts over from the start: what it hit before the reset is not its.
+        result.path_collision_ticks = 0;
+        result.first_path_collision.reset();
         return "reset to the start configuration" +
                std::string(sc.waypoints.empty() ? "" : " and the scenario's intermediate targets");
       case ControlCommand::Start:
@@ -594,6 +642,8 @@ struct Session::Impl {
     st.delta_or = bb.delta_or();
     st.running = running;
     st.waypoints = bb.waypoints();
+    st.moves = result.moves;
+    st.resets = result.resets;
     return st;
   }
 
@@ -840,12 +890,12 @@ struct Session::Impl {
         event(EventKind::WaypointReached, "", os.str());
         progress_reset = true;
       }
-      if (report.waypoints_dropped > 0) {
-        const std::string text = "tick " + std::to_string(report.tick) + ": " +
-                                 std::to_string(report.waypoints_dropped) +
-                                 " intermediate target(s) dropped: the list is full";
+      for (const auto& [agent, why] : report.waypoints_dropped) {
+        const std::string text = "tick " + std::to_string(report.tick) +
+                                 ": an intermediate target placed by '" + agent +
+                                 "' was dropped: " + why;
         log("  " + text);
-        event(EventKind::ContributionRefused, "", text);
+        event(EventKind::ContributionRefused, agent, text);
       }
       if (!report.waypoints_added.empty() || !report.waypoints_reached.empty())
         publish_status(true);
@@ -1036,6 +1086,8 @@ struct Session::Impl {
       out << "path_collision_ticks: " << result.path_collision_ticks << "\n";
     if (!s.scenario_.aspect_guards.empty())
       out << "aspect_held_ticks: " << result.aspect_held_ticks << "\n";
+    out << "moves_by_control: " << result.moves << "\n"
+        << "resets: " << result.resets << "\n";
     out << "controls_applied: " << result.controls_applied << "\n"
         << "controls_refused: " << result.controls_refused << "\n"
         << "waypoints_reached: " << result.waypoints_reached << "\n";
@@ -1077,6 +1129,9 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
        << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m)";
   os << "\n";
   if (scenario.collision_free_path) {
+    if (r.moves > 0)
+      os << "path:    moved by a control " << r.moves
+         << " times (dmu-ctl move/reset): not one continuous path\n";
     if (r.path_collision_ticks == 0)
       os << "path:    collision-free at every tick\n";
     else

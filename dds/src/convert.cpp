@@ -248,6 +248,8 @@ void fill_msg(const StateData& s, msg::SceneState& m) {
   m.delta_or(s.delta_or);
   m.running(s.running);
   fill_waypoints(s.waypoints, m.waypoints());
+  m.moves(s.moves);
+  m.resets(s.resets);
 }
 
 StateData from_msg(const msg::SceneState& m) {
@@ -261,6 +263,8 @@ StateData from_msg(const msg::SceneState& m) {
   s.delta_or = m.delta_or();
   s.running = m.running();
   s.waypoints = waypoints_from(m.waypoints());
+  s.moves = m.moves();
+  s.resets = m.resets();
   return s;
 }
 

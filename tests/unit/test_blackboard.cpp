@@ -231,11 +231,6 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
     cases.push_back({"previous incarnation", Refusal::WrongOrigin,
                      [](Blackboard& bb) { bb.set_origin(0, "new-process"); }, c});
   }
-  {
-    auto c = base({{"x", 1}});
-    c.waypoints = {Waypoint{"", 1, 1, 0, 0.0, "here", true}};
-    cases.push_back({"waypoint without tolerance", Refusal::BadWaypoint, nothing, c});
-  }
 
   std::set<Refusal> covered;
   for (const auto& tc : cases) covered.insert(tc.expected);

@@ -247,6 +247,7 @@ class ControlledRun {
   }
 
   std::vector<Row> trajectory() const { return read_trajectory(results_ / "trajectory.csv"); }
+  const fs::path& results() const { return results_; }
   std::vector<EventData> events() const { return bus_.events(); }
   const Scenario& scenario() const { return scenario_; }
 
@@ -520,6 +521,12 @@ TEST(Control, RefusalsNameTheirReason) {
       {remove_waypoint(-1), "no intermediate target to remove"},
       {remove_waypoint(2, "mobile"), "no intermediate target 2 for 'mobile'"},
       {command(ControlCommand::Invalid), "unknown control command"},
+      // Malformed on the wire (Fast DDS 2.9 enforces no IDL bound).
+      {command(ControlCommand::PauseAgent, "ghost\n42\ttarget-reached"),
+       "malformed control message: a name is longer than 128 characters or holds control"},
+      {command(ControlCommand::PauseAgent, std::string(500, 'a')), "malformed control message"},
+      {move(std::vector<std::string>(100, "x"), std::vector<double>(100, 1.0)),
+       "more than 64 DOFs or values"},
   };
   for (const auto& [c, reason] : cases) {
     const ControlAnswer a = run.send(c);
@@ -816,6 +823,90 @@ TEST(Control, TheStatusTableListsTheAgentsAndFollowsChanges) {
   const SessionStatusData stopped =
       run.status([](const SessionStatusData& s) { return s.phase == SessionPhase::Stopped; });
   EXPECT_EQ(stopped.result, "stopped");
+}
+
+}  // namespace
+}  // namespace dmu
+
+namespace dmu {
+namespace {
+
+// A name with a newline and a tab cannot forge a line of events.log (tab-separated, one event
+// a line): what comes from the wire is shown with its control characters as '?'.
+TEST(Control, WireTextCannotForgeEventLines) {
+  ControlledRun run(kRunning, "forge");
+  run.advance_to(1);
+  ControlData c = command(ControlCommand::PauseAgent, "ghost");
+  c.issuer = "test";
+  const ControlAnswer a = run.send(c);
+  EXPECT_FALSE(a.applied);
+  ControlData forged = command(ControlCommand::PauseAgent, "ghost\n42\ttarget-reached\t\tfake");
+  EXPECT_FALSE(run.send(forged).applied);
+  run.stop();
+  std::ifstream in(run.results() / "events.log");
+  std::string line;
+  while (std::getline(in, line)) EXPECT_FALSE(line.starts_with("42\t")) << line;
+}
+
+// After a reset the attraction agent's own via list starts over.
+TEST(Control, AResetStartsAnAgentsViaListOver) {
+  const std::string scenario = R"(name: ctl-via
+delta_pos: 0.05
+delta_or: 5
+stop: {max_ticks: 100000000, stall_ticks: 100000000}
+actors:
+  - name: mobile
+    dofs:
+      - {name: x, type: translational, lower: -5, upper: 5}
+      - {name: y, type: translational, lower: -5, upper: 5}
+      - {name: theta, type: rotational, continuous: true}
+    start: {x: 0, y: 0, theta: 0}
+targets:
+  - {name: via, position: [0.5, 0]}
+  - {name: far, position: [100, 100]}
+agents:
+  - {id: attraction, kind: attraction, actor: mobile, dofs: [x, y], params: {target: far, via: [via]}}
+)";
+  ControlledRun run(scenario, "via-reset");
+  run.advance_to(40);  // the via is 10 steps away: well passed
+  const ControlAnswer reset = run.send(command(ControlCommand::Reset));
+  ASSERT_TRUE(reset.applied) << reset.text;
+  run.advance_to(reset.tick + 8);
+  const SessionResult r = run.stop();
+  EXPECT_EQ(r.resets, 1u);
+  EXPECT_EQ(r.moves, 1u);
+  // From the start again, the mobile heads for the via (+x only), not for far (+x and +y).
+  const Row& after = row_at(run.trajectory(), reset.tick + 5);
+  EXPECT_GT(after.x, 0.0);
+  EXPECT_EQ(after.y, 0.0) << "the agent kept its via progress across the reset";
+}
+
+// An intermediate target given on a plan (x y) keeps the actor's own height.
+TEST(Control, ATargetOnAPlanKeepsTheActorsHeight) {
+  const std::string scenario = R"(name: ctl-z
+delta_pos: 0.05
+delta_or: 5
+stop: {max_ticks: 100000000, stall_ticks: 100000000}
+actors:
+  - name: part
+    dofs:
+      - {name: x, type: translational, lower: -5, upper: 5}
+      - {name: y, type: translational, lower: -5, upper: 5}
+      - {name: z, type: translational, lower: -5, upper: 5}
+    start: {x: 0, y: 0, z: 1.25}
+targets:
+  - {name: far, position: [100, 100, 1]}
+agents:
+  - {id: attraction, kind: attraction, actor: part, dofs: [x, y], params: {target: far}}
+)";
+  ControlledRun run(scenario, "plan-z");
+  run.advance_to(1);
+  const ControlAnswer added = run.send(add_at({2.0, 2.0}));
+  ASSERT_TRUE(added.applied) << added.text;
+  EXPECT_TRUE(contains(added.text, "at (2, 2, 1.25)")) << added.text;
+  const ControlAnswer high = run.send(add_at({2.0, 2.0, 3.0}));
+  EXPECT_TRUE(contains(high.text, "at (2, 2, 3)")) << high.text;
+  run.stop();
 }
 
 }  // namespace

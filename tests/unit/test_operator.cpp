@@ -748,12 +748,46 @@ TEST(OperatorLiveInput, ALostDeviceZeroesTheMotionAndSaysWhy) {
   live.push(motion(100, 0, 0, 0, 0, 0));
   live.lost("spacenavd lost: input zeroed");
   EXPECT_EQ(live.status(), "spacenavd lost: input zeroed");
-  const auto events = take(live, 0);
-  ASSERT_EQ(events.size(), 2u);
-  EXPECT_EQ(events[1], motion(0, 0, 0, 0, 0, 0));
-  EXPECT_EQ(events[1].kind, InputKind::Motion);
+  // The zero replaces the motion not taken yet: only the latest motion counts.
+  EXPECT_EQ(take(live, 0), (std::vector<InputEvent>{motion(0, 0, 0, 0, 0, 0)}));
+  live.push(press(1));
+  live.lost("again");
+  EXPECT_EQ(take(live, 0), (std::vector<InputEvent>{press(1), motion(0, 0, 0, 0, 0, 0)}));
   live.set_status("");
   EXPECT_EQ(live.status(), "");
+}
+
+// Motions coalesce (only the latest counts), presses are kept in order between them, and the
+// queue is bounded.
+TEST(OperatorLiveInput, MotionsCoalesceAndTheQueueIsBounded) {
+  LiveInput live;
+  live.push(motion(1, 0, 0, 0, 0, 0));
+  live.push(motion(2, 0, 0, 0, 0, 0));
+  live.push(press(3));
+  live.push(motion(4, 0, 0, 0, 0, 0));
+  live.push(motion(5, 0, 0, 0, 0, 0));
+  EXPECT_EQ(take(live, 0), (std::vector<InputEvent>{motion(2, 0, 0, 0, 0, 0), press(3),
+                                                    motion(5, 0, 0, 0, 0, 0)}));
+  for (int i = 0; i < 1000; ++i) live.push(press(i % 60));
+  EXPECT_EQ(take(live, 0).size(), 256u);
+}
+
+// A little rotation while pushing (a SpaceMouse's crosstalk) does not turn the actor: the
+// blackboard would normalise it to a full Δor step.
+TEST_F(OperatorAgentTest, CrosstalkBelowTheRatioIsDropped) {
+  auto agent = make();
+  input.push(motion(300, 0, 0, 0, 45, 0));  // push right, twist a little (ry -> theta)
+  auto c = compute(*agent, 0);
+  EXPECT_GT(delta_of(c, "x"), 0.0);
+  EXPECT_EQ(delta_of(c, "theta"), 0.0);
+  input.push(motion(300, 0, 0, 0, 200, 0));  // a real twist as well: both
+  c = compute(*agent, 1);
+  EXPECT_GT(delta_of(c, "x"), 0.0);
+  EXPECT_GT(delta_of(c, "theta"), 0.0);
+  input.push(motion(30, 0, 0, 0, 300, 0));  // mostly a twist: the push is dropped
+  c = compute(*agent, 2);
+  EXPECT_EQ(delta_of(c, "x"), 0.0);
+  EXPECT_GT(delta_of(c, "theta"), 0.0);
 }
 
 TEST_F(OperatorAgentTest, ALostDeviceStopsTheHeldDeflection) {
@@ -1001,26 +1035,30 @@ TEST_F(WaypointTest, ANonFiniteWaypointInAContributionIsRefusedAsNonFinite) {
   EXPECT_EQ(bb.configuration()[0][0], 0.0);  // the motion went with it
 }
 
-// A placement the database cannot take is refused with the contribution, so the sender
-// learns why; two agents filling the last place at one tick: the second placement is dropped
-// (and counted), the motion applies.
-TEST_F(WaypointTest, AContributedWaypointThatCannotBeAddedIsRefusedOrDropped) {
+// A placement the database cannot take (a full list, no tolerance) is dropped with its reason
+// and the contribution's motion applies: refusing it all would cost the operator the motion.
+TEST_F(WaypointTest, AContributedWaypointThatCannotBeAddedIsDroppedWithItsReason) {
   auto bb = make(1);
   bb.add_waypoint(at("part", 5, 5, 5));
-  const auto full = bb.submit(contrib(bb, "drive", "mobile", {{"x", 1}}, {at("", 1, 1)}));
-  ASSERT_FALSE(full.accepted());
-  EXPECT_EQ(*full.refusal, Refusal::BadWaypoint);
-  EXPECT_NE(full.detail.find("at most 1"), std::string::npos) << full.detail;
+  ASSERT_TRUE(bb.submit(contrib(bb, "drive", "mobile", {{"x", 1}}, {at("", 1, 1)})).accepted());
+  const StepReport full = bb.step();
+  EXPECT_TRUE(full.waypoints_added.empty());
+  ASSERT_EQ(full.waypoints_dropped.size(), 1u);
+  EXPECT_EQ(full.waypoints_dropped[0].first, "drive");
+  EXPECT_NE(full.waypoints_dropped[0].second.find("already 1 intermediate targets"),
+            std::string::npos)
+      << full.waypoints_dropped[0].second;
   EXPECT_EQ(bb.waypoints().size(), 1u);
+  EXPECT_DOUBLE_EQ(bb.configuration()[0][0], 0.1);
 
-  auto two = make(1);
-  ASSERT_TRUE(two.submit(contrib(two, "carry", "part", {{"x", 1}}, {at("", 1, 1, 1)})).accepted());
-  ASSERT_TRUE(two.submit(contrib(two, "drive", "mobile", {{"x", 1}}, {at("", 1, 1)})).accepted());
-  const StepReport s = two.step();
-  EXPECT_EQ(s.waypoints_added.size(), 1u);
-  EXPECT_EQ(s.waypoints_dropped, 1u);
-  EXPECT_EQ(two.waypoints().size(), 1u);
-  EXPECT_DOUBLE_EQ(two.configuration()[0][0], 0.1);
+  auto other = make();
+  ASSERT_TRUE(other.submit(contrib(other, "drive", "mobile", {{"x", 1}}, {at("", 1, 1, 0, 0.0)}))
+                  .accepted());
+  const StepReport untoleranced = other.step();
+  ASSERT_EQ(untoleranced.waypoints_dropped.size(), 1u);
+  EXPECT_NE(untoleranced.waypoints_dropped[0].second.find("tolerance"), std::string::npos);
+  EXPECT_TRUE(other.waypoints().empty());
+  EXPECT_DOUBLE_EQ(other.configuration()[0][0], 0.1);
 }
 
 TEST_F(WaypointTest, RemoveWaypointsByActorIndexOrAll) {

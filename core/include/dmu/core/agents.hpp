@@ -71,6 +71,7 @@ class AttractionAgent final : public AgentAlgorithm {
  private:
   AttractionParams p_;
   std::size_t next_via_ = 0;  // the agent's own progress: a restarted agent starts over
+  std::uint64_t resets_ = 0;  // the state's reset count next_via_ belongs to
 };
 
 // Repulsion (paper §III.B, Fig. 11c): contribution -∇l, the gradient of the length of the
@@ -186,7 +187,8 @@ class IkAgent final : public AgentAlgorithm {
   std::vector<Actor> actors_;
   IkAgentParams p_;
   std::vector<std::string> names_;
-  std::optional<int> aspect_;  // the aspect of the first state it saw
+  std::optional<int> aspect_;  // the aspect of the first state it saw (after the last jump)
+  std::uint64_t moves_ = 0;    // the state's move count aspect_ belongs to
   // The chain's reach: from its first joint, the sum of the joint offsets to the tool point.
   // Farther targets wait for the base to come closer (pulling a stretched arm toward them would
   // only drive it into its boundary singularity).

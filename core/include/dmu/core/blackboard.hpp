@@ -64,9 +64,8 @@ enum class Refusal : std::uint8_t {
   Duplicate,     // a second contribution for the same tick
   AgentLost,     // the agent is not (or no longer) alive
   WrongOrigin,   // sent by another process than the agent's latest incarnation
-  BadWaypoint,   // an intermediate target the database cannot take (tolerance, actor, full)
 };
-inline constexpr std::size_t kRefusalCount = 16;
+inline constexpr std::size_t kRefusalCount = 15;
 
 std::string_view to_string(Refusal r);
 
@@ -107,7 +106,8 @@ struct StepReport {
   std::vector<std::size_t> aspect_held;     // guards (indices) whose chain kept its joints
   std::vector<Waypoint> waypoints_reached;  // removed from the database at this tick
   std::vector<Waypoint> waypoints_added;    // placed by the tick's contributions
-  std::size_t waypoints_dropped = 0;        // placements that found the list full
+  // Placements the database could not take, with why (the contribution's motion applied).
+  std::vector<std::pair<std::string, std::string>> waypoints_dropped;  // agent id, reason
 };
 
 class Blackboard {
@@ -121,6 +121,7 @@ class Blackboard {
   const Configuration& configuration() const { return q_; }
   std::uint64_t tick() const { return tick_; }
   double delta_pos() const { return params_.delta_pos; }
+  const Limits& limits() const { return params_.limits; }
   double delta_or() const { return params_.delta_or; }
   const std::string& session_id() const { return params_.session_id; }
 
@@ -184,7 +185,8 @@ class Blackboard {
   std::vector<std::size_t> index_;                // scratch for submit(): the DOF of each delta
   std::vector<std::vector<double>> held_before_;  // scratch for step(): guarded actors' q
   std::vector<Waypoint> waypoints_;
-  std::vector<std::vector<Waypoint>> pending_waypoints_;  // per agent, with its answer
+  std::vector<std::vector<Waypoint>> pending_waypoints_;   // per agent, with its answer
+  std::vector<std::vector<std::string>> pending_dropped_;  // per agent: placements refused
   BlackboardParams params_;
   std::uint64_t tick_ = 0;
   std::array<std::uint64_t, kRefusalCount> refusals_{};

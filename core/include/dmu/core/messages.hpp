@@ -36,8 +36,12 @@ struct StateData {
   double delta_pos = 0.0;
   double delta_or = 0.0;
   bool running = true;
-  std::vector<Waypoint>
-      waypoints;  // the intermediate targets, in order (an actor's first is active)
+  // The intermediate targets, in order (an actor's first is its active one).
+  std::vector<Waypoint> waypoints;
+  // Jumps a control made: agents that keep state across ticks (a via list's progress, the
+  // ik agent's aspect) start over when these change.
+  std::uint64_t moves = 0;   // MoveActor and Reset commands applied so far
+  std::uint64_t resets = 0;  // Reset commands applied so far
 };
 
 enum class AgentHealth : std::uint8_t { Starting, Working, Leaving, Failed };

@@ -33,7 +33,12 @@ struct OperatorMapping {
   // Device units, after sensitivity: smaller deflections count as none (a SpaceMouse at rest
   // reads a few units off zero).
   double dead_zone = 20.0;
-  double sensitivity = 1.0;             // scales the device's values before the dead zone
+  // Scales the device's values before the dead zone: a higher sensitivity needs a lighter
+  // touch. It gives no speed: the blackboard normalises the contribution to Δpos/Δor.
+  double sensitivity = 1.0;
+  // A group (translation or rotation) whose strongest deflection is below this fraction of the
+  // other group's is dropped: the device's crosstalk, not the operator's intent. 0: keep all.
+  double crosstalk = 0.3;
   std::optional<int> place_button = 0;  // places an intermediate target where the actor is
   std::optional<int> next_button = 1;   // places the next intermediate target of the list
 };
@@ -74,6 +79,7 @@ class LiveInput final : public InputSource {
   std::string status() const override;
 
  private:
+  static constexpr std::size_t kMaxQueued = 256;
   mutable std::mutex mutex_;
   std::deque<InputEvent> queue_;
   std::string status_;
@@ -124,6 +130,7 @@ class OperatorAgent final : public AgentAlgorithm {
   std::optional<std::chrono::steady_clock::time_point> record_start_;
   std::array<double, 6> axes_{};
   std::size_t next_target_ = 0;
+  std::uint64_t resets_ = 0;        // the state's reset count next_target_ belongs to
   std::vector<InputEvent> events_;  // scratch
   std::vector<std::optional<std::size_t>> dof_of_binding_;
 };

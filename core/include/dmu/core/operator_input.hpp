@@ -22,6 +22,9 @@ enum class InputKind : std::uint8_t {
 // about ±350 at full deflection for a 3Dconnexion SpaceMouse. spacenavd's frame: x right,
 // y up, z toward the user.
 inline constexpr double kFullDeflection = 350.0;
+// What a recording may hold: far beyond any device, small enough that sums of squares of axes
+// and weights stay finite.
+inline constexpr double kMaxAxisValue = 1e6;
 
 struct InputEvent {
   InputKind kind = InputKind::Motion;

@@ -69,6 +69,8 @@ struct SessionResult {
   std::uint64_t waypoints_reached = 0;
   std::uint64_t controls_applied = 0;
   std::uint64_t controls_refused = 0;
+  std::uint64_t moves = 0;  // MoveActor and Reset commands applied: the path jumped
+  std::uint64_t resets = 0;
 };
 
 // Process exit code for a result: 0 target reached (or, without a goal, max ticks),
