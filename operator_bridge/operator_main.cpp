@@ -59,6 +59,11 @@ void read_spacemouse(dmu::LiveInput& input, const std::atomic<bool>& stop, bool 
     events.clear();
     const bool alive = device.poll(events, std::chrono::milliseconds(100));
     for (const auto& e : events) input.push(e);
+    // An unplugged SpaceMouse (spacenavd still there): its zero motion is in `events`.
+    while (auto news = device.take_device_news()) {
+      std::cerr << "dmu-operator: " << *news << "\n";
+      input.set_status(*news);
+    }
     if (!alive) {
       lost = "spacenavd lost (" + device.last_error() + "): input zeroed";
       std::cerr << "dmu-operator: " << lost << "; reconnecting\n";

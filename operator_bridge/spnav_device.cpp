@@ -32,6 +32,16 @@ constexpr std::size_t kFrame = 8 * sizeof(std::int32_t);
 // Bounds one poll() call when the daemon floods us, so that the caller's loop keeps running.
 constexpr int kMaxFramesPerPoll = 1024;
 
+// From libspnav's proto.h (not installed): a request and its response carry REQ_TAG | request;
+// strings come back in 24-byte chunks (data[0..5]), data[6] holding the bytes remaining (bit 16
+// set on continuation chunks) or a negative status.
+constexpr std::int32_t kReqTag = 0x7faa0000;
+constexpr std::int32_t kReqDevName = 0x2000;
+constexpr int kStrChunk = 24;
+constexpr std::int32_t kStrContBit = 0x10000;
+// How long an added device's name may take before the news goes out without it.
+constexpr auto kNameTimeout = std::chrono::seconds(1);
+
 // libspnav writes to the socket with write(2): a daemon that dies during the handshake would
 // kill the process with SIGPIPE. Blocks SIGPIPE in this thread for the handshake and swallows
 // one raised meanwhile, without touching the process's signal dispositions.
@@ -193,9 +203,9 @@ bool SpnavDevice::open(std::string& why) {
 
   protocol_ = spnav_protocol();
   if (protocol_ >= 1) {
-    // spacenavd defaults protocol-1 clients to motion, buttons and device hot-plug events;
-    // the operator only needs input.
-    spnav_evmask(SPNAV_EVMASK_INPUT);
+    // Input, and device events: a SpaceMouse unplugged while deflected sends no motion, only
+    // its removal tells us to zero the input. (spacenavd's default for protocol 1 anyway.)
+    spnav_evmask(SPNAV_EVMASK_INPUT | SPNAV_EVMASK_DEV);
     std::array<char, 256> name{};
     if (spnav_dev_name(name.data(), static_cast<int>(name.size())) >= 0) device_name_ = name.data();
     // Last: spacenavd sends no reply to it, and the tests' fake daemon takes it for the end of
@@ -206,7 +216,24 @@ bool SpnavDevice::open(std::string& why) {
   open_ = true;
   lost_ = false;
   error_.clear();
+  news_.clear();
+  name_requests_ = 0;
+  name_wanted_ = false;
+  name_expect_ = -1;
   return true;
+}
+
+std::optional<std::string> SpnavDevice::take_device_news() {
+  if (news_.empty()) return std::nullopt;
+  std::string news = std::move(news_.front());
+  news_.pop_front();
+  return news;
+}
+
+void SpnavDevice::add_news(std::string news) {
+  constexpr std::size_t kMaxNews = 16;  // a caller that never takes them holds no more
+  news_.push_back(std::move(news));
+  if (news_.size() > kMaxNews) news_.pop_front();
 }
 
 bool SpnavDevice::fail_lost(const std::string& why) {
@@ -229,12 +256,20 @@ bool SpnavDevice::poll(std::vector<InputEvent>& out, std::chrono::milliseconds t
     pollfd p{fd_, POLLIN, 0};
     const int r = ::poll(&p, 1, static_cast<int>(std::max<std::int64_t>(left.count(), 0)));
     if (r > 0) break;
-    if (r == 0) return true;
-    if (errno != EINTR)
+    if (r < 0 && errno != EINTR)
       return fail_lost(std::string("waiting for spacenavd: ") + std::strerror(errno));
-    if (Clock::now() >= deadline) return true;
+    if (r == 0 || Clock::now() >= deadline) {
+      check_name_deadline();
+      return true;
+    }
   }
+  if (!read_pending(out)) return false;
+  check_name_deadline();
+  return true;
+}
 
+bool SpnavDevice::read_pending(std::vector<InputEvent>& out) {
+  using Clock = std::chrono::steady_clock;
   // spnav_poll_event cannot tell "no event" from "daemon gone" (both give 0), and it reads a
   // frame with a single read(2), so a frame is only handed to it once all of it is here. It
   // keeps no bytes of its own between calls (only spnav_remove_events queues events, and we
@@ -261,6 +296,17 @@ bool SpnavDevice::poll(std::vector<InputEvent>& out, std::chrono::milliseconds t
       if (got <= 0) return fail_lost("spacenavd closed the connection in the middle of an event");
     }
 
+    std::array<std::int32_t, 8> frame{};
+    std::memcpy(frame.data(), buf.data(), kFrame);
+    if (name_requests_ > 0 && frame[0] == (kReqTag | kReqDevName)) {
+      // The answer to our name request: ours to read (libspnav would drop it as a stray).
+      got = ::recv(fd_, buf.data(), buf.size(), MSG_DONTWAIT);
+      if (got != static_cast<ssize_t>(kFrame))
+        return fail_lost("spacenavd's answer vanished from the socket while being read");
+      take_name_chunk(frame);
+      continue;
+    }
+
     spnav_event ev{};
     switch (spnav_poll_event(&ev)) {
       case SPNAV_EVENT_MOTION: {
@@ -278,11 +324,88 @@ bool SpnavDevice::poll(std::vector<InputEvent>& out, std::chrono::milliseconds t
         out.push_back(e);
         break;
       }
-      default:  // device and configuration events, stray responses: not input
+      case SPNAV_EVENT_DEV:
+        if (ev.dev.op == SPNAV_DEV_RM) {
+          // spacenavd drops the removed device's pending motion and sends nothing else: the
+          // last deflection would be held.
+          out.push_back(InputEvent{});
+          device_name_.clear();
+          name_wanted_ = false;
+          add_news("SpaceMouse removed: input zeroed");
+        } else if (ev.dev.op == SPNAV_DEV_ADD) {
+          if (!request_name()) return false;
+        }
+        break;
+      default:  // configuration events, stray responses: not input
         break;
     }
   }
   return true;
+}
+
+// spnav_dev_name() would do, but libspnav's requests first discard whatever is pending on the
+// socket and take the next frame for the answer: events around a hot-plug would be lost, a
+// cap released meanwhile among them. So the request is sent here and its answer picked out of
+// the stream by read_pending().
+bool SpnavDevice::request_name() {
+  std::array<std::int32_t, 8> req{};
+  req[0] = kReqTag | kReqDevName;
+  const char* p = reinterpret_cast<const char*>(req.data());
+  std::size_t left = kFrame;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  while (left > 0) {
+    const ssize_t n = ::send(fd_, p, left, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) {
+      p += n;
+      left -= static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) &&
+        std::chrono::steady_clock::now() < give_up) {
+      pollfd w{fd_, POLLOUT, 0};
+      ::poll(&w, 1, 100);
+      continue;
+    }
+    return fail_lost(std::string("asking spacenavd for the added device's name: ") +
+                     (n < 0 ? std::strerror(errno) : "nothing written"));
+  }
+  ++name_requests_;
+  name_wanted_ = true;
+  name_deadline_ = std::chrono::steady_clock::now() + kNameTimeout;
+  return true;
+}
+
+void SpnavDevice::take_name_chunk(const std::array<std::int32_t, 8>& frame) {
+  const std::int32_t status = frame[7];
+  bool failed = status < 0;
+  if (!failed) {
+    const int left = status & 0xffff;
+    if ((status & kStrContBit) == 0) {
+      name_in_.clear();
+      name_expect_ = left;
+    } else if (name_expect_ < 0 || left != name_expect_) {
+      failed = true;
+    }
+    if (!failed) {
+      const int n = std::min(left, kStrChunk);
+      name_in_.append(reinterpret_cast<const char*>(frame.data() + 1), static_cast<std::size_t>(n));
+      name_expect_ -= n;
+      if (name_expect_ > 0) return;  // more chunks to come
+    }
+  }
+  name_expect_ = -1;
+  --name_requests_;
+  if (name_requests_ > 0 || !name_wanted_) return;  // an earlier request's, or cancelled
+  name_wanted_ = false;
+  device_name_ = failed ? std::string() : name_in_.substr(0, name_in_.find('\0'));
+  add_news("SpaceMouse added: " + (device_name_.empty() ? std::string("a device") : device_name_));
+}
+
+void SpnavDevice::check_name_deadline() {
+  if (!name_wanted_ || std::chrono::steady_clock::now() < name_deadline_) return;
+  name_wanted_ = false;  // a late answer is still read, and ignored
+  add_news("SpaceMouse added: a device");
 }
 
 void SpnavDevice::close() {
@@ -294,6 +417,10 @@ void SpnavDevice::close() {
   protocol_ = -1;
   device_name_.clear();
   socket_path_.clear();
+  news_.clear();
+  name_requests_ = 0;
+  name_wanted_ = false;
+  name_expect_ = -1;
   g_owner.store(nullptr);
 }
 

@@ -194,6 +194,27 @@ TEST_F(Operator, SpaceMouseDeflectionMovesTheMobileUntilSpacenavdIsLost) {
   EXPECT_EQ(recorded.back().event, dmu::InputEvent{});  // the deadman's zero
 }
 
+// A SpaceMouse unplugged while spacenavd keeps running (spacenavd sends no zero motion then):
+// the bridge zeroes its input at the removal event and says so.
+TEST_F(Operator, UnpluggedSpaceMouseStopsTheMobile) {
+  daemon({"wait-client", "motion 350 0 0 0 0 0", "sleep 1000", "device-remove"});
+  Process& bb = blackboard(scenario("operator-drive.yaml"), "run");
+  Process& op = operator_bridge({});
+  ASSERT_TRUE(bb.wait_output("SpaceMouse removed: input zeroed", 20s))
+      << bb.output() << op.output();
+  const auto removed_at = last_progress_tick(bb.output());
+  ASSERT_TRUE(wait_tick(bb, *removed_at + 30)) << bb.output();
+  bb.kill(SIGINT);
+  ASSERT_EQ(bb.wait_exit(20s), 5) << bb.output();
+  const auto rows = read_trajectory(dir_ / "run" / "trajectory.csv");
+  std::uint64_t last_operator = 0;
+  for (const auto& r : rows)
+    if (r.contributors == "operator") last_operator = r.tick;
+  EXPECT_GT(rows.back().q[0], 0.1);
+  EXPECT_LE(last_operator, *removed_at + 7) << bb.output();
+  EXPECT_GT(rows.back().tick, last_operator + 20);
+}
+
 // A killed bridge: its contribution stops with it (every contribution is for one tick), and
 // the blackboard reports the agent lost within about a second (its liveliness lease).
 TEST_F(Operator, KilledBridgeStopsAtOnceAndIsReportedLost) {

@@ -296,6 +296,94 @@ TEST_F(SpnavTest, DaemonAnswersLibspnavQueries) {
   EXPECT_EQ(spnav_cfg_get_sens(), 1.0f);
 }
 
+// --- device hot-plug: spacenavd keeps running, the SpaceMouse comes and goes ---
+
+// Polls until device news arrives (gathering the events meanwhile) or `limit` passed.
+std::optional<std::string> wait_news(SpnavDevice& dev, std::vector<InputEvent>& events,
+                                     std::chrono::milliseconds limit = 10s) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (auto news = dev.take_device_news()) return news;
+    if (!dev.poll(events, 100ms)) return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+TEST_F(SpnavTest, RemovedDeviceZeroesTheInputAndSaysSo) {
+  // spacenavd sends no motion for a device unplugged while deflected; the removal must zero.
+  Process& d = start({"wait-client", "motion 120 -45 300 -350 7 0", "device-remove"});
+  SpnavDevice dev;
+  open(dev);
+  EXPECT_TRUE(d.wait_output("event mask 0x7", 5s)) << d.output();  // input and device events
+  const Collected got = collect(dev, 2);
+  EXPECT_TRUE(got.connected) << dev.last_error();
+  const std::vector<InputEvent> want = {motion(120, -45, 300, -350, 7, 0), InputEvent{}};
+  EXPECT_EQ(got.events, want) << d.output();
+  EXPECT_EQ(want.back().kind, InputKind::Motion);
+  EXPECT_EQ(dev.take_device_news(), "SpaceMouse removed: input zeroed");
+  EXPECT_EQ(dev.take_device_news(), std::nullopt);  // taken
+  EXPECT_EQ(dev.device_name(), "");
+  std::vector<InputEvent> more;
+  EXPECT_TRUE(dev.poll(more, 50ms)) << dev.last_error();  // the daemon is still there
+  EXPECT_TRUE(more.empty());
+  EXPECT_TRUE(dev.is_open());
+}
+
+TEST_F(SpnavTest, AddedDeviceIsNamedWithoutLosingEvents) {
+  // The name is asked for while events keep coming; none of them may be dropped.
+  std::vector<std::string> script = {"wait-client", "device-remove",
+                                     "device-add 3Dconnexion SpaceMouse Pro Wireless"};
+  std::vector<InputEvent> want = {InputEvent{}};
+  for (int i = 1; i <= 200; ++i) {
+    script.push_back("motion " + std::to_string(i) + " 0 0 0 0 " + std::to_string(-i));
+    want.push_back(motion(i, 0, 0, 0, 0, -i));
+  }
+  script.push_back("motion 0 0 0 0 0 0");  // released right after the hot-plug
+  want.push_back(motion(0, 0, 0, 0, 0, 0));
+  Process& d = start(script);
+  SpnavDevice dev;
+  open(dev);
+  std::vector<InputEvent> events;
+  EXPECT_EQ(wait_news(dev, events), "SpaceMouse removed: input zeroed") << d.output();
+  EXPECT_EQ(wait_news(dev, events), "SpaceMouse added: 3Dconnexion SpaceMouse Pro Wireless")
+      << d.output();
+  EXPECT_EQ(dev.device_name(), "3Dconnexion SpaceMouse Pro Wireless");
+  const Collected rest = collect(dev, want.size() - events.size());
+  EXPECT_TRUE(rest.connected) << dev.last_error();
+  events.insert(events.end(), rest.events.begin(), rest.events.end());
+  EXPECT_EQ(events, want) << d.output();
+  EXPECT_EQ(dev.take_device_news(), std::nullopt);
+  EXPECT_EQ(spnav_dev_axes(), 6);  // the stream is still in step with libspnav's requests
+}
+
+TEST_F(SpnavTest, AddedDeviceKeepsTheOldNameWhenNoneIsGiven) {
+  Process& d = start({"wait-client", "device-remove", "device-add", "press 4"});
+  SpnavDevice dev;
+  open(dev);
+  std::vector<InputEvent> events;
+  EXPECT_EQ(wait_news(dev, events), "SpaceMouse removed: input zeroed") << d.output();
+  EXPECT_EQ(wait_news(dev, events), "SpaceMouse added: 3Dconnexion SpaceMouse Compact")
+      << d.output();
+  const Collected rest = collect(dev, 2 - events.size());
+  events.insert(events.end(), rest.events.begin(), rest.events.end());
+  EXPECT_EQ(events, (std::vector{InputEvent{}, button(InputKind::Press, 4)})) << d.output();
+}
+
+TEST_F(SpnavTest, DeviceEventsDoNotReachProtocol0Clients) {
+  Process& d = start({"wait-client", "motion 10 20 30 40 50 60", "device-remove", "device-add",
+                      "motion 1 1 1 1 1 1"},
+                     {"--max-proto", "0"});
+  SpnavDevice dev;
+  open(dev);
+  ASSERT_EQ(dev.protocol(), 0);
+  const Collected got = collect(dev, 2);
+  EXPECT_TRUE(got.connected) << dev.last_error();
+  EXPECT_EQ(got.events, (std::vector{motion(10, 20, 30, 40, 50, 60), motion(1, 1, 1, 1, 1, 1)}))
+      << d.output();
+  EXPECT_EQ(dev.take_device_news(), std::nullopt);
+  EXPECT_TRUE(d.wait_output("device added", 5s)) << d.output();
+}
+
 // --- the daemon alone, with hand-made protocol-0 clients (libspnav < 1.0 sends nothing or a
 // sensitivity, then reads 32-byte events) ---
 
@@ -374,6 +462,7 @@ TEST_F(SpnavTest, FakeDaemonHelp) {
   Process& d = launch({}, {"--help"});
   EXPECT_EQ(d.wait_exit(5s), 0);
   EXPECT_NE(d.output().find("wait-client [N]"), std::string::npos) << d.output();
+  EXPECT_NE(d.output().find("device-add [NAME]"), std::string::npos) << d.output();
 }
 
 }  // namespace

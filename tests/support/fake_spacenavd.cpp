@@ -1,8 +1,8 @@
 // dmu-fake-spacenavd: a stand-in for spacenavd on its UNIX socket, for tests without a
 // SpaceMouse. It speaks the daemon's socket protocol as spacenavd 1.x does, so that the real
-// libspnav is exercised end to end, and plays a script of motion and button events to every
-// client. Written from the protocol (libspnav's proto.h and what spacenavd answers), not from
-// spacenavd's code.
+// libspnav is exercised end to end, and plays a script of motion, button and device (hot-plug)
+// events to every client. Written from the protocol (libspnav's proto.h and what spacenavd
+// answers), not from spacenavd's code.
 //
 // The protocol, native byte order:
 // - A client starts in protocol 0. There it may send 4-byte floats, its sensitivity; the
@@ -18,6 +18,10 @@
 // - Events, in both protocols: 32-byte frames {UEV_MOTION, x, y, z, rx, ry, rz, period ms},
 //   {UEV_PRESS or UEV_RELEASE, button, 0...}, filtered by the client's event mask (protocol 0:
 //   motion and buttons; protocol 1 starts with motion, buttons and device events).
+// - Device events (hot-plug), to clients whose mask has them, i.e. protocol 1 only:
+//   {UEV_DEV, op (0 added, 1 removed), device id, device type, USB vendor, USB product, 0, 0}.
+//   As in spacenavd, a removal sends no motion: a client holding the last deflection must zero
+//   it itself. Without a device, the device queries fail (status -1).
 //
 // A client is "ready" (wait-client) once its handshake is over: when its name has arrived
 // (libspnav clients set it last), when it sent a sensitivity in protocol 0, or when it has
@@ -62,7 +66,8 @@ constexpr std::int32_t kReqTag = 0x7faa0000;
 constexpr std::int32_t kReqChangeProto = 0x5500;
 constexpr int kMaxProto = 1;
 
-enum : std::int32_t { kUevMotion = 0, kUevPress = 1, kUevRelease = 2 };
+enum : std::int32_t { kUevMotion = 0, kUevPress = 1, kUevRelease = 2, kUevDev = 3 };
+enum : std::int32_t { kDevAdd = 0, kDevRm = 1 };  // SPNAV_DEV_ADD, SPNAV_DEV_RM
 enum : unsigned { kMaskMotion = 1, kMaskButton = 2, kMaskDev = 4 };
 
 // clang-format off
@@ -83,6 +88,8 @@ constexpr int kMaxAxes = 64;  // spacenavd's limits for per-axis and per-button 
 constexpr int kMaxButtons = 64;
 constexpr int kBnActions = 6;                          // SPNAV_MAX_BNACT
 constexpr std::int32_t kDevSpaceMouseCompact = 0x20f;  // SPNAV_DEV_SMCOMP
+constexpr std::int32_t kUsbVendor = 0x256f;            // 3Dconnexion
+constexpr std::int32_t kUsbProduct = 0xc635;           // SpaceMouse Compact
 
 struct Frame {
   std::int32_t type = 0;
@@ -92,9 +99,20 @@ static_assert(sizeof(Frame) == 32);
 
 // ---- the script ----
 struct Command {
-  enum Kind { Motion, Press, Release, Sleep, WaitClient, Close, Exit } kind = Motion;
+  enum Kind {
+    Motion,
+    Press,
+    Release,
+    DeviceRemove,
+    DeviceAdd,
+    Sleep,
+    WaitClient,
+    Close,
+    Exit
+  } kind = Motion;
   std::array<std::int32_t, 6> axes{};
-  long value = 0;  // button, milliseconds or client count
+  long value = 0;    // button, milliseconds or client count
+  std::string name;  // device-add: the new device's name; empty: the previous one
   int line = 0;
 };
 
@@ -140,6 +158,13 @@ std::optional<Command> parse_command(const std::string& raw, const std::string& 
     c.kind = w[0] == "press" ? Command::Press : Command::Release;
     if (!parse_long(w[1], 0, i32max, c.value))
       throw fail("the button is a number >= 0; got \"" + w[1] + "\"");
+  } else if (w[0] == "device-remove") {
+    args(0, "device-remove");
+    c.kind = Command::DeviceRemove;
+  } else if (w[0] == "device-add") {
+    c.kind = Command::DeviceAdd;
+    const auto b = text.find_first_not_of(" \t", text.find("device-add") + 10);
+    if (b != std::string::npos) c.name = text.substr(b, text.find_last_not_of(" \t") - b + 1);
   } else if (w[0] == "sleep") {
     args(1, "sleep MS");
     c.kind = Command::Sleep;
@@ -159,7 +184,8 @@ std::optional<Command> parse_command(const std::string& raw, const std::string& 
     c.kind = Command::Exit;
   } else {
     throw fail("unknown command \"" + w[0] +
-               "\"; known: motion, press, release, sleep, wait-client, close, exit");
+               "\"; known: motion, press, release, device-remove, device-add, sleep, "
+               "wait-client, close, exit");
   }
   return c;
 }
@@ -294,7 +320,7 @@ struct Client {
 
 class Daemon {
  public:
-  explicit Daemon(Options o) : opt_(std::move(o)) {}
+  explicit Daemon(Options o) : opt_(std::move(o)), device_name_(opt_.device_name) {}
   ~Daemon() { shutdown(); }
 
   void listen() {
@@ -396,6 +422,23 @@ class Daemon {
             if (cl->evmask & kMaskButton) send(*cl, f);
           break;
         }
+        case Command::DeviceRemove:
+          if (!device_present_) {
+            log("device-remove (script line " + std::to_string(c.line) + "): no device; ignored");
+            break;
+          }
+          device_present_ = false;
+          broadcast_device(kDevRm);
+          std::cout << "device removed: id " << device_id_ << std::endl;
+          break;
+        case Command::DeviceAdd:
+          // One device at a time: adding while one is present replaces it, without a removal.
+          if (!c.name.empty()) device_name_ = c.name;
+          device_present_ = true;
+          device_id_ = next_device_id_++;  // spacenavd numbers its devices from 0 on
+          broadcast_device(kDevAdd);
+          std::cout << "device added: id " << device_id_ << " name " << device_name_ << std::endl;
+          break;
         case Command::Close:
           for (auto& cl : clients_)
             if (cl->gone.empty()) cl->gone = "closed by the script";
@@ -467,6 +510,18 @@ class Daemon {
       }
       send(*c, g);
     }
+  }
+
+  void broadcast_device(std::int32_t op) {
+    Frame f;
+    f.type = kUevDev;
+    f.data[0] = op;
+    f.data[1] = device_id_;
+    f.data[2] = kDevSpaceMouseCompact;
+    f.data[3] = kUsbVendor;
+    f.data[4] = kUsbProduct;
+    for (auto& c : clients_)
+      if (c->evmask & kMaskDev) send(*c, f);  // never set for protocol-0 clients
   }
 
   void accept_clients() {
@@ -609,25 +664,33 @@ class Daemon {
         return respond(c, f, 0);
       case kSetEvmask:
         c.evmask = static_cast<unsigned>(d[0]);
+        std::cout << "client #" << c.id << " event mask 0x" << std::hex << c.evmask << std::dec
+                  << std::endl;
         return respond(c, f, 0);
       case kGetEvmask:
         d[0] = static_cast<std::int32_t>(c.evmask);
         return respond(c, f, 0);
       case kDevName:
-        return send_string(c, f.type, opt_.device_name);
+        if (!device_present_) return respond(c, f, -1);
+        return send_string(c, f.type, device_name_);
       case kDevPath:
+        if (!device_present_) return respond(c, f, -1);
         return send_string(c, f.type, opt_.device_path);
       case kDevNaxes:
+        if (!device_present_) return respond(c, f, -1);
         d[0] = 6;
         return respond(c, f, 0);
       case kDevNbuttons:
+        if (!device_present_) return respond(c, f, -1);
         d[0] = opt_.buttons;
         return respond(c, f, 0);
       case kDevUsbid:
-        d[0] = 0x256f;  // 3Dconnexion
-        d[1] = 0xc635;  // SpaceMouse Compact
+        if (!device_present_) return respond(c, f, -1);
+        d[0] = kUsbVendor;
+        d[1] = kUsbProduct;
         return respond(c, f, 0);
       case kDevType:
+        if (!device_present_) return respond(c, f, -1);
         d[0] = kDevSpaceMouseCompact;
         return respond(c, f, 0);
       case kScfgSens:
@@ -755,6 +818,10 @@ class Daemon {
 
   Options opt_;
   Config cfg_;
+  std::string device_name_;
+  bool device_present_ = true;
+  std::int32_t device_id_ = 0;
+  std::int32_t next_device_id_ = 1;
   int lsock_ = -1;
   std::optional<std::pair<dev_t, ino_t>> bound_;
   int next_id_ = 0;
@@ -793,14 +860,17 @@ int main(int argc, char** argv) {
       "Script, one command a line, '#' starts a comment:\n"
       "  motion TX TY TZ RX RY RZ   a motion event (integers, about +-350 at full deflection)\n"
       "  press N | release N        a button event\n"
+      "  device-remove              the device is unplugged (a device event, protocol 1)\n"
+      "  device-add [NAME]          a device is plugged in, named NAME (default: the last)\n"
       "  sleep MS                   pause, still serving clients\n"
       "  wait-client [N]            until N clients (default 1) finished their handshake\n"
       "  close                      disconnect every client\n"
       "  exit                       stop (also on SIGTERM, SIGINT); removes the socket\n"
-      "Events go to every connected client. After the script's last line the daemon keeps\n"
-      "serving clients until exit or a signal.\n"
+      "Events go to every connected client whose event mask selects them. After the script's\n"
+      "last line the daemon keeps serving clients until exit or a signal.\n"
       "stdout: \"listening on PATH\" once clients can connect, \"client ready: ...\" per\n"
-      "handshake, \"script done\" at the script's end.");
+      "handshake, \"client #N event mask 0xM\" per mask change, \"device removed: ...\",\n"
+      "\"device added: ...\", \"script done\" at the script's end.");
   CLI11_PARSE(app, argc, argv);
 
   if (opt.socket.empty()) {
