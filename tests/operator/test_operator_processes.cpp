@@ -292,16 +292,27 @@ TEST_F(Operator, TheLocalMinimaStallAndTheirIntermediateTargetsSolveThem) {
 // beside the cabinet lets the automatic agents find the view.
 TEST_F(Operator, RecordedOperatorSolvesTheTrapLocalMinimum) {
   const fs::path file = scenario("minimum-trap-operator.yaml");
-  agent("attraction", "attraction");
-  agent("repulsion", "repulsion");
-  agent("head", "cone");
-  agent("visibility", "visual");
-  operator_bridge({"--replay", scenario("operator-trap.rec").string()});
-  Process& bb = blackboard(file, "run");
-  EXPECT_EQ(bb.wait_exit(60s), 0) << bb.output();
-  EXPECT_NE(bb.output().find("view:    target visible"), std::string::npos) << bb.output();
-  const std::string events = read_file(dir_ / "run" / "events.log");
+  auto run = [&](const std::string& recording, const std::string& name) {
+    agent("attraction", "attraction");
+    agent("repulsion", "repulsion");
+    agent("head", "cone");
+    agent("visibility", "visual");
+    operator_bridge({"--replay", scenario(recording).string()}, "operator-" + name);
+    Process& bb = blackboard(file, name);
+    EXPECT_EQ(bb.wait_exit(60s), 0) << bb.output();
+    EXPECT_NE(bb.output().find("view:    target visible"), std::string::npos) << bb.output();
+  };
+  // An intermediate target from the operator's list.
+  run("operator-trap.rec", "target");
+  const std::string events = read_file(dir_ / "target" / "events.log");
   EXPECT_NE(events.find("waypoint-reached"), std::string::npos) << events;
+  // The operator driving the manikin past the cabinet: a recording made with --record of a
+  // live session (the fake spacenavd as the device).
+  run("operator-trap-drive.rec", "drive");
+  std::size_t driven = 0;
+  for (const auto& r : read_trajectory(dir_ / "drive" / "trajectory.csv"))
+    driven += r.contributors.find("operator") != std::string::npos;
+  EXPECT_GT(driven, 100u);
 }
 
 // A session driven live becomes a regression test: the recording of a realtime session driven
