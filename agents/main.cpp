@@ -11,6 +11,7 @@
 
 #include "dmu/core/agent_runtime.hpp"
 #include "dmu/core/agents.hpp"
+#include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 
 namespace {
@@ -30,19 +31,12 @@ int main(int argc, char** argv) {
       kinds};
   std::string kind;
   std::string id;
-  int domain = -1;
-  std::string transport = "udp";
+  dmu::dds::CliOptions dds_cli;
   bool linger = false;
   bool quiet = false;
   app.add_option("kind", kind, "agent kind")->required()->check(CLI::IsMember(dmu::agent_kinds()));
   app.add_option("--id", id, "agent id, as in the scenario (default: the kind)");
-  app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
-      ->check(CLI::Range(0, 232));
-  app.add_option(
-         "--transport", transport,
-         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp); "
-         "$DMU_DDS_PROFILE, a Fast DDS XML profiles file (deploy/dds/), replaces it")
-      ->check(CLI::IsMember({"udp", "shm", "builtin"}));
+  dds_cli.add_to(app);
   app.add_flag("--linger", linger, "stay for the next session instead of exiting when one ends");
   app.add_flag("-q,--quiet", quiet, "print errors only");
   CLI11_PARSE(app, argc, argv);
@@ -51,9 +45,7 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
-    dmu::dds::DdsOptions options;
-    options.domain = domain >= 0 ? domain : dmu::dds::default_domain();
-    options.transport = dmu::dds::parse_transport(transport);
+    dmu::dds::DdsOptions options = dds_cli.options();
     dmu::dds::DdsAgentBus bus(options, id);
     char host[256] = {};
     gethostname(host, sizeof host - 1);

@@ -14,6 +14,7 @@
 #include "dmu/core/ompl_import.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/session.hpp"
+#include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 
 namespace {
@@ -50,8 +51,7 @@ int main(int argc, char** argv) {
       "reaching the goal, 4 no agent joined, 5 stopped by request, 6 goal reached but its\n"
       "path collided (goal.collision_free_path)."};
   std::string scenario_file;
-  int domain = -1;
-  std::string transport = "udp";
+  dmu::dds::CliOptions dds_cli;
   std::string results;
   std::string session_id;
   std::string mode;
@@ -67,13 +67,7 @@ int main(int argc, char** argv) {
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
   app.add_option("--builtin", builtin,
                  "run a built-in scenario: trap-visibility (the default) or planar-mobile");
-  app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
-      ->check(CLI::Range(0, 232));
-  app.add_option(
-         "--transport", transport,
-         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp); "
-         "$DMU_DDS_PROFILE, a Fast DDS XML profiles file (deploy/dds/), replaces it")
-      ->check(CLI::IsMember({"udp", "shm", "builtin"}));
+  dds_cli.add_to(app);
   app.add_option("--results", results,
                  "results folder (default: results/<scenario>-<date>-<session>)");
   app.add_option("--session-id", session_id, "session id (default: random)");
@@ -143,9 +137,7 @@ int main(int argc, char** argv) {
                 << scenario.model.dof_count() << " DOF)\n";
       return 0;
     }
-    dmu::dds::DdsOptions options;
-    options.domain = domain >= 0 ? domain : dmu::dds::default_domain();
-    options.transport = dmu::dds::parse_transport(transport);
+    dmu::dds::DdsOptions options = dds_cli.options();
     options.participant_name = "dmu-blackboard";
     dmu::dds::DdsServerBus bus(options);
     dmu::SessionOptions so;

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "dmu/core/control_client.hpp"
+#include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 
 namespace {
@@ -109,18 +110,15 @@ std::string seconds_text(double s) {
 
 class Ctl {
  public:
-  Ctl(int domain, const std::string& transport, double timeout)
-      : domain_(domain), transport_(transport), timeout_(timeout), issuer_(issuer_name()) {}
+  Ctl(dmu::dds::DdsOptions dds, double timeout)
+      : dds_(std::move(dds)), timeout_(timeout), issuer_(issuer_name()) {}
 
   // Waits for a blackboard that hears us; NoBlackboard (exit 3) when none does in time.
   dmu::ControlBus& bus() {
     if (bus_) return *bus_;
-    dmu::dds::DdsOptions o;
-    o.domain = domain_;
-    o.transport = dmu::dds::parse_transport(transport_);
-    bus_ = std::make_unique<dmu::dds::DdsControlBus>(o);
+    bus_ = std::make_unique<dmu::dds::DdsControlBus>(dds_);
     if (!bus_->connected(deadline()))
-      throw NoBlackboard("no blackboard on DDS domain " + std::to_string(domain_) +
+      throw NoBlackboard("no blackboard on DDS domain " + std::to_string(dds_.domain) +
                          " (is dmu-blackboard running? same --domain?)");
     return *bus_;
   }
@@ -128,7 +126,8 @@ class Ctl {
   dmu::SessionStatusData status() {
     auto st = bus().status(deadline());
     if (!st)  // connected() needs a status, so this is a blackboard gone meanwhile
-      throw NoBlackboard("the blackboard on DDS domain " + std::to_string(domain_) + " went away");
+      throw NoBlackboard("the blackboard on DDS domain " + std::to_string(dds_.domain) +
+                         " went away");
     return *st;
   }
 
@@ -211,8 +210,7 @@ class Ctl {
     return buf;
   }
 
-  int domain_;
-  std::string transport_;
+  dmu::dds::DdsOptions dds_;
   double timeout_;
   std::string issuer_;
   std::unique_ptr<dmu::dds::DdsControlBus> bus_;
@@ -249,15 +247,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.fallthrough();  // global options after the subcommand too: dmu-ctl list --domain 5
 
-  int domain = -1;
-  std::string transport = "udp";
+  dmu::dds::CliOptions dds_cli;
   double timeout = 5.0;
-  app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
-      ->check(CLI::Range(0, 232));
-  app.add_option("--transport", transport,
-                 "DDS transport: udp (default), shm, builtin (shm + udp); $DMU_DDS_PROFILE, a "
-                 "Fast DDS XML profiles file (deploy/dds/), replaces it")
-      ->check(CLI::IsMember({"udp", "shm", "builtin"}));
+  dds_cli.add_to(app);
   app.add_option("--timeout", timeout,
                  "seconds to wait for the blackboard, then for its answer (default 5)")
       ->check(CLI::PositiveNumber);
@@ -326,7 +318,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    Ctl ctl(domain >= 0 ? domain : dmu::dds::default_domain(), transport, timeout);
+    Ctl ctl(dds_cli.options("dmu-ctl"), timeout);
     if (*list) return ctl.list(watch);
     if (*targets) return ctl.targets();
     if (*events) return ctl.events();

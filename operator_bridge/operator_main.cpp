@@ -18,6 +18,7 @@
 
 #include "dmu/core/agent_runtime.hpp"
 #include "dmu/core/operator.hpp"
+#include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 #include "spnav_device.hpp"
 
@@ -190,8 +191,7 @@ int main(int argc, char** argv) {
   double sensitivity = -1;
   double crosstalk = -1;
   double key_hold = 0.5;
-  int domain = -1;
-  std::string transport = "udp";
+  dmu::dds::CliOptions dds_cli;
   bool linger = false;
   bool quiet = false;
   app.add_option("--id", id, "agent id, as in the scenario (default: operator)");
@@ -217,13 +217,7 @@ int main(int argc, char** argv) {
   app.add_option("--key-hold", key_hold,
                  "keyboard: seconds a key press holds its axis (auto-repeat extends it)")
       ->check(CLI::Range(0.05, 10.0));
-  app.add_option("--domain", domain, "DDS domain id (default: $DMU_DOMAIN or 0)")
-      ->check(CLI::Range(0, 232));
-  app.add_option(
-         "--transport", transport,
-         "DDS transport: udp (default; survives killed processes), shm, builtin (shm + udp); "
-         "$DMU_DDS_PROFILE, a Fast DDS XML profiles file (deploy/dds/), replaces it")
-      ->check(CLI::IsMember({"udp", "shm", "builtin"}));
+  dds_cli.add_to(app);
   app.add_flag("--linger", linger, "stay for the next session instead of exiting when one ends");
   app.add_flag("-q,--quiet", quiet, "print errors only");
   CLI11_PARSE(app, argc, argv);
@@ -282,9 +276,7 @@ int main(int argc, char** argv) {
   std::atomic<bool> reader_stop{false};
   int code = 0;
   try {
-    dmu::dds::DdsOptions options;
-    options.domain = domain >= 0 ? domain : dmu::dds::default_domain();
-    options.transport = dmu::dds::parse_transport(transport);
+    dmu::dds::DdsOptions options = dds_cli.options();
     dmu::dds::DdsAgentBus bus(options, id);
     char host[256] = {};
     gethostname(host, sizeof host - 1);
