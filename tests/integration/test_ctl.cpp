@@ -9,7 +9,7 @@
 #include <regex>
 #include <sstream>
 
-#include "process.hpp"
+#include "process_test.hpp"
 
 namespace dmu::test {
 namespace {
@@ -47,25 +47,8 @@ struct CtlResult {
   std::string out;          // stdout and stderr
 };
 
-class Ctl : public ::testing::Test {
+class Ctl : public dmu::test::ProcessTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    lease_ =
-        std::make_unique<DomainLease>(std::string(info->test_suite_name()) + "." + info->name());
-    domain_ = lease_->domain();
-    dir_ = fs::temp_directory_path() /
-           ("dmu-test-ctl-" + std::string(info->name()) + "-" + std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!HasFailure())
-      fs::remove_all(dir_);
-    else
-      std::cerr << "test files kept in " << dir_ << "\n";
-  }
-
   std::vector<std::string> ctl_argv(const std::vector<std::string>& args,
                                     const std::string& timeout = "5") const {
     std::vector<std::string> argv = {DMU_CTL_EXE, "--domain", std::to_string(domain_), "--timeout",
@@ -104,9 +87,6 @@ class Ctl : public ::testing::Test {
         dir_ / "blackboard.out");
   }
 
-  std::unique_ptr<DomainLease> lease_;
-  int domain_ = 0;
-  fs::path dir_;
   int runs_ = 0;
 };
 

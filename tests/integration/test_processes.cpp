@@ -9,7 +9,7 @@
 
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/scene_collision.hpp"
-#include "process.hpp"
+#include "process_test.hpp"
 
 namespace dmu::test {
 namespace {
@@ -17,25 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-class Processes : public ::testing::Test {
+class Processes : public dmu::test::ProcessTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    name_ = std::string(info->test_suite_name()) + "." + info->name();
-    lease_ = std::make_unique<DomainLease>(name_);
-    domain_ = lease_->domain();
-    dir_ = fs::temp_directory_path() /
-           ("dmu-test-" + std::string(info->name()) + "-" + std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!HasFailure())
-      fs::remove_all(dir_);
-    else
-      std::cerr << "test files kept in " << dir_ << "\n";
-  }
-
   std::unique_ptr<Process> blackboard(const std::string& results,
                                       std::vector<std::string> extra = {}) {
     std::vector<std::string> argv = {DMU_BLACKBOARD_EXE,
@@ -55,10 +38,6 @@ class Processes : public ::testing::Test {
                                      dir_ / (id + "-" + std::to_string(++agent_runs_) + ".out"));
   }
 
-  std::string name_;
-  std::unique_ptr<DomainLease> lease_;
-  int domain_ = 0;
-  fs::path dir_;
   int agent_runs_ = 0;
 };
 

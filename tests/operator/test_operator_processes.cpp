@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "dmu/core/operator_input.hpp"
-#include "process.hpp"
+#include "process_test.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -69,24 +69,16 @@ bool wait_tick(Process& bb, std::uint64_t tick, std::chrono::milliseconds timeou
   return false;
 }
 
-class Operator : public ::testing::Test {
+class Operator : public dmu::test::ProcessTest {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    lease_ = std::make_unique<DomainLease>(std::string("Operator.") + info->name());
-    domain_ = std::to_string(lease_->domain());
-    dir_ = fs::temp_directory_path() /
-           ("dmu-test-operator-" + std::string(info->name()) + "-" + std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ProcessTest::SetUp();
+    domain_text_ = std::to_string(domain_);
     socket_ = (dir_ / "spnav.sock").string();
   }
   void TearDown() override {
-    processes_.clear();
-    if (!HasFailure())
-      fs::remove_all(dir_);
-    else
-      std::cerr << "test files kept in " << dir_ << "\n";
+    processes_.clear();  // before the folder goes
+    ProcessTest::TearDown();
   }
 
   Process& spawn(std::vector<std::string> argv, const std::string& name,
@@ -110,20 +102,20 @@ class Operator : public ::testing::Test {
   Process& blackboard(const fs::path& scenario, const std::string& results,
                       std::vector<std::string> extra = {}) {
     std::vector<std::string> argv = {
-        DMU_BLACKBOARD_EXE, scenario.string(),         "--domain",   domain_,
+        DMU_BLACKBOARD_EXE, scenario.string(),         "--domain",   domain_text_,
         "--results",        (dir_ / results).string(), "--progress", "0.1"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return spawn(argv, results);
   }
 
   Process& agent(const std::string& kind, const std::string& id) {
-    return spawn({DMU_AGENT_EXE, kind, "--id", id, "--domain", domain_},
-                 id + "-" + domain_ + std::to_string(++runs_));
+    return spawn({DMU_AGENT_EXE, kind, "--id", id, "--domain", domain_text_},
+                 id + "-" + domain_text_ + std::to_string(++runs_));
   }
 
   Process& operator_bridge(std::vector<std::string> extra, const std::string& name = "operator",
                            const fs::path& input = {}) {
-    std::vector<std::string> argv = {DMU_OPERATOR_EXE, "--domain", domain_};
+    std::vector<std::string> argv = {DMU_OPERATOR_EXE, "--domain", domain_text_};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return spawn(argv, name, {"SPNAV_SOCKET=" + socket_}, input);
   }
@@ -142,9 +134,7 @@ class Operator : public ::testing::Test {
     return code.value_or(-1);
   }
 
-  std::unique_ptr<DomainLease> lease_;
-  std::string domain_;
-  fs::path dir_;
+  std::string domain_text_;  // for command lines
   std::string socket_;
   int runs_ = 0;
   std::vector<std::unique_ptr<Process>> processes_;
@@ -427,12 +417,12 @@ TEST_F(Operator, RemoteBridgeJoinsThroughUnicastPeers) {
   if (ip.empty() || std::system("command -v nft > /dev/null") != 0)
     GTEST_SKIP() << "needs iproute2 and nftables";
   const std::string hosts = DMU_NETNS_HOSTS;
-  const std::string prefix = "dmuop" + domain_;
+  const std::string prefix = "dmuop" + domain_text_;
   // A container without CAP_NET_ADMIN cannot make namespaces at all: nothing to test there.
   const std::string probe = ip + " netns add " + prefix + "-probe 2>/dev/null && " + ip +
                             " netns del " + prefix + "-probe";
   if (std::system(probe.c_str()) != 0) GTEST_SKIP() << "this machine cannot make namespaces";
-  const std::string net = domain_;  // one test network per leased domain
+  const std::string net = domain_text_;  // one test network per leased domain
   ASSERT_EQ(std::system((hosts + " up " + prefix + " 2 " + net + " --no-multicast").c_str()), 0);
   struct Down {
     std::string cmd;
@@ -455,13 +445,13 @@ TEST_F(Operator, RemoteBridgeJoinsThroughUnicastPeers) {
       return spawn(argv, name + "-" + out, env);
     };
     Process& bb = on(1,
-                     {DMU_BLACKBOARD_EXE, (dir_ / "remote.yaml").string(), "--domain", domain_,
+                     {DMU_BLACKBOARD_EXE, (dir_ / "remote.yaml").string(), "--domain", domain_text_,
                       "--results", (dir_ / name).string()},
                      "blackboard");
-    on(1, {DMU_AGENT_EXE, "attraction", "--domain", domain_}, "attraction");
-    on(1, {DMU_AGENT_EXE, "repulsion", "--domain", domain_}, "repulsion");
+    on(1, {DMU_AGENT_EXE, "attraction", "--domain", domain_text_}, "attraction");
+    on(1, {DMU_AGENT_EXE, "repulsion", "--domain", domain_text_}, "repulsion");
     Process& op = on(2,
-                     {DMU_OPERATOR_EXE, "--domain", domain_, "--replay",
+                     {DMU_OPERATOR_EXE, "--domain", domain_text_, "--replay",
                       scenario("operator-minimum.rec").string()},
                      "operator");
     const auto code = bb.wait_exit(60s);
