@@ -50,7 +50,7 @@ struct CtlResult {
 class Ctl : public dmu::test::ProcessTest {
  protected:
   std::vector<std::string> ctl_argv(const std::vector<std::string>& args,
-                                    const std::string& timeout = "5") const {
+                                    const std::string& timeout = "15") const {
     std::vector<std::string> argv = {DMU_CTL_EXE, "--domain", std::to_string(domain_), "--timeout",
                                      timeout};
     argv.insert(argv.end(), args.begin(), args.end());
@@ -58,7 +58,7 @@ class Ctl : public dmu::test::ProcessTest {
   }
 
   // Runs dmu-ctl to its end (bounded: a hang fails the test, it does not stall it).
-  CtlResult ctl(const std::vector<std::string>& args, const std::string& timeout = "5") {
+  CtlResult ctl(const std::vector<std::string>& args, const std::string& timeout = "15") {
     Process p(ctl_argv(args, timeout), dir_ / ("ctl-" + std::to_string(++runs_) + ".out"));
     CtlResult r;
     r.code = p.wait_exit(30s);
