@@ -2,8 +2,6 @@
 // contribution whenever the blackboard lists it as due, publishes it, and stops on SIGINT /
 // SIGTERM or when the session ends.
 
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
@@ -47,16 +45,7 @@ int main(int argc, char** argv) {
   try {
     dmu::dds::DdsOptions options = dds_cli.options();
     dmu::dds::DdsAgentBus bus(options, id);
-    char host[256] = {};
-    gethostname(host, sizeof host - 1);
-    dmu::AgentOptions ao;
-    ao.id = id;
-    ao.kind = kind;
-    ao.host = host;
-    ao.pid = static_cast<std::uint32_t>(getpid());
-    ao.exit_when_session_stops = !linger;
-    ao.log = quiet ? nullptr : &std::cerr;
-    return dmu::run_agent(bus, ao, g_stop);
+    return dmu::run_agent(bus, dmu::dds::agent_process_options(id, kind, linger, quiet), g_stop);
   } catch (const std::exception& e) {
     std::cerr << "dmu-agent " << id << ": " << e.what() << "\n";
     return 1;

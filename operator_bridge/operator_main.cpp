@@ -278,15 +278,7 @@ int main(int argc, char** argv) {
   try {
     dmu::dds::DdsOptions options = dds_cli.options();
     dmu::dds::DdsAgentBus bus(options, id);
-    char host[256] = {};
-    gethostname(host, sizeof host - 1);
-    dmu::AgentOptions ao;
-    ao.id = id;
-    ao.kind = "operator";
-    ao.host = host;
-    ao.pid = static_cast<std::uint32_t>(getpid());
-    ao.exit_when_session_stops = !linger;
-    ao.log = quiet ? nullptr : &std::cerr;
+    dmu::AgentOptions ao = dmu::dds::agent_process_options(id, "operator", linger, quiet);
     ao.make = [&](const dmu::SessionDescription& d,
                   std::size_t index) -> std::unique_ptr<dmu::AgentAlgorithm> {
       dmu::OperatorParams p = dmu::operator_params(d, index);

@@ -1,10 +1,16 @@
 #pragma once
-// The DDS options every executable takes (--domain, --transport), in one place. Header-only so
-// that the dds library does not depend on CLI11; the executables do.
+// What the executables share at start-up: the DDS options every one takes (--domain,
+// --transport), and an agent process's identity. Header-only so that the dds library does not
+// depend on CLI11; the executables do.
+
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
+#include <iostream>
 #include <string>
 
+#include "dmu/core/agent_runtime.hpp"
 #include "dmu/dds/dds_bus.hpp"
 
 namespace dmu::dds {
@@ -32,5 +38,20 @@ struct CliOptions {
     return o;
   }
 };
+
+// The options of an agent process (dmu-agent, dmu-operator): its id and kind, this host and pid.
+inline AgentOptions agent_process_options(const std::string& id, const std::string& kind,
+                                          bool linger, bool quiet) {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  AgentOptions o;
+  o.id = id;
+  o.kind = kind;
+  o.host = host;
+  o.pid = static_cast<std::uint32_t>(getpid());
+  o.exit_when_session_stops = !linger;
+  o.log = quiet ? nullptr : &std::cerr;
+  return o;
+}
 
 }  // namespace dmu::dds
