@@ -34,6 +34,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fcl REQUIRED)
 find_package(assimp REQUIRED)
 find_package(urdfdom REQUIRED)
+find_package(Boost 1.74 REQUIRED CONFIG)    # Beast and Asio for the viewer, header-only
+find_package(nlohmann_json 3.10 REQUIRED)  # the viewer's messages
 
 add_subdirectory(idl)
 add_subdirectory(core)
@@ -41,6 +43,7 @@ add_subdirectory(dds)
 add_subdirectory(blackboard_server)
 add_subdirectory(agents)
 add_subdirectory(operator_bridge)
+add_subdirectory(viewer)
 
 if(DMU_BUILD_TESTS)
   enable_testing()

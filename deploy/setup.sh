@@ -12,6 +12,7 @@ packages=(
   liburdfdom-dev                                            # kinematic trees (URDF)
   libcli11-dev                                              # command lines
   libspnav-dev                                              # SpaceMouse (spacenavd client)
+  libboost-dev nlohmann-json3-dev                           # viewer: HTTP/WebSocket (Beast), JSON
   libgtest-dev                                              # tests
   iproute2 nftables                                         # tests: hosts as network namespaces
 )

@@ -17,7 +17,8 @@ add_executable(dmu_unit_tests
   unit/test_ik.cpp
   unit/test_robot.cpp
   unit/test_bottle.cpp
-  unit/test_visibility.cpp)
+  unit/test_visibility.cpp
+  unit/test_display.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
@@ -40,3 +41,4 @@ target_compile_definitions(dmu_integration_tests PRIVATE
 add_dependencies(dmu_integration_tests dmu-blackboard dmu-agent dmu-ctl)
 gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT 180)
 add_subdirectory(operator)
+add_subdirectory(viewer)

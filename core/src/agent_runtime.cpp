@@ -17,6 +17,26 @@ struct Bound {
   std::unique_ptr<AgentAlgorithm> algorithm;
 };
 
+void publish_display(AgentBus& bus, const AgentAlgorithm& algorithm, const StateData& state,
+                     const Contribution& c) {
+  thread_local std::vector<ContactSegment> lines;
+  lines.clear();
+  algorithm.display(state, lines);
+  AgentDisplayData d;
+  d.agent_id = c.agent_id;
+  d.session_id = c.session_id;
+  d.tick = c.tick;
+  d.actor = c.actor;
+  d.diagnostics = c.diagnostics;
+  d.lines.reserve(std::min(lines.size(), kMaxDisplaySegments));
+  for (const auto& l : lines) {
+    if (d.lines.size() == kMaxDisplaySegments) break;
+    d.lines.push_back(DisplaySegment{
+        {l.a.x(), l.a.y(), l.a.z()}, {l.b.x(), l.b.y(), l.b.z()}, l.body_a, l.body_b});
+  }
+  bus.publish_display(d);
+}
+
 }  // namespace
 
 int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool>& stop,
@@ -34,6 +54,7 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
   AgentRunStats local;
   auto waiting_since = Clock::now();
   auto bound_seen = Clock::now();  // the last state of the session the agent is bound to
+  auto next_display = Clock::now();
   // After this long without a state of its running session, the agent follows a new one (a
   // restarted blackboard); before, a foreign session is ignored.
   constexpr auto kSessionSilence = std::chrono::seconds(10);
@@ -139,6 +160,10 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
     if (auto message = bound->algorithm->status_message(); message != status.message) {
       status.message = std::move(message);
       bus.announce(status);
+    }
+    if (Clock::now() >= next_display && bus.display_wanted()) {
+      next_display = Clock::now() + options.display_period;
+      publish_display(bus, *bound->algorithm, st, c);
     }
     if (options.after_publish) options.after_publish(st, c);
   }

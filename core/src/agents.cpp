@@ -220,7 +220,7 @@ Viewer find_viewer(const SessionDescription& d, const AgentSpec& spec, const YAM
   return Viewer{*ai, *link, target_position(d, spec, params)};
 }
 
-std::unique_ptr<AgentAlgorithm> make_head(const SessionDescription& d, const AgentSpec& spec) {
+HeadParams read_head(const SessionDescription& d, const AgentSpec& spec) {
   const YAML::Node params = parse_params(spec);
   check_keys(spec, params, {"target", "eye", "comfort"});
   const Viewer v = find_viewer(d, spec, params);
@@ -247,11 +247,14 @@ std::unique_ptr<AgentAlgorithm> make_head(const SessionDescription& d, const Age
     }
     p.comfort.push_back(range);
   }
-  return std::make_unique<HeadAgent>(d, std::move(p));
+  return p;
 }
 
-std::unique_ptr<AgentAlgorithm> make_visibility(const SessionDescription& d,
-                                                const AgentSpec& spec) {
+std::unique_ptr<AgentAlgorithm> make_head(const SessionDescription& d, const AgentSpec& spec) {
+  return std::make_unique<HeadAgent>(d, read_head(d, spec));
+}
+
+VisibilityParams read_visibility(const SessionDescription& d, const AgentSpec& spec) {
   const YAML::Node params = parse_params(spec);
   check_keys(spec, params,
              {"target", "eye", "cone_min", "cone_max", "step_translation", "step_rotation"});
@@ -282,7 +285,12 @@ std::unique_ptr<AgentAlgorithm> make_visibility(const SessionDescription& d,
     p.dofs.push_back(*di);
     p.steps.push_back(actor.dofs[*di].kind == DofKind::Translational ? step_t : step_r);
   }
-  auto agent = std::make_unique<VisibilityAgent>(d, std::move(p));
+  return p;
+}
+
+std::unique_ptr<AgentAlgorithm> make_visibility(const SessionDescription& d,
+                                                const AgentSpec& spec) {
+  auto agent = std::make_unique<VisibilityAgent>(d, read_visibility(d, spec));
   if (!agent->has_environment())
     throw AgentConfigError("agent '" + spec.id + "' (visibility): the scene has no static body");
   return agent;
@@ -394,6 +402,19 @@ std::unique_ptr<AgentAlgorithm> make_constant(const SessionDescription& d, const
 
 }  // namespace
 
+HeadParams head_params(const SessionDescription& description, std::size_t agent) {
+  const AgentSpec& spec = description.agents.at(agent);
+  if (spec.kind != "head") throw AgentConfigError("agent '" + spec.id + "' is not a head agent");
+  return read_head(description, spec);
+}
+
+VisibilityParams visibility_params(const SessionDescription& description, std::size_t agent) {
+  const AgentSpec& spec = description.agents.at(agent);
+  if (spec.kind != "visibility")
+    throw AgentConfigError("agent '" + spec.id + "' is not a visibility agent");
+  return read_visibility(description, spec);
+}
+
 std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description,
                                            std::size_t agent) {
   const AgentSpec& spec = description.agents.at(agent);
@@ -488,6 +509,10 @@ void RepulsionAgent::compute(const StateData& state, Contribution& out) {
     if (g.gradient[k] != 0.0) out.deltas.emplace_back(names_[k], -g.gradient[k]);
 }
 
+void RepulsionAgent::display(const StateData& state, std::vector<ContactSegment>& lines) const {
+  lines = collision_.contact_lines(state.q);
+}
+
 HeadAgent::HeadAgent(const SessionDescription& d, HeadParams p)
     : actors_(d.model.actors), p_(std::move(p)) {
   actor_ = &actors_[p_.actor];
@@ -558,9 +583,24 @@ VisibilityAgent::VisibilityAgent(const SessionDescription& d, VisibilityParams p
     : actors_(d.model.actors), p_(std::move(p)), radius_(p_.cone_min) {
   for (auto dof : p_.dofs) names_.push_back(actors_[p_.actor].dofs[dof].name);
   Mesh statics;
-  for (const auto& body : d.model.bodies)
-    if (body.actor.empty()) append(statics, *body.mesh);
+  for (std::size_t b = 0; b < d.model.bodies.size(); ++b)
+    if (const Body& body = d.model.bodies[b]; body.actor.empty()) {
+      environment_bodies_.add(static_cast<std::uint32_t>(statics.triangles.size()),
+                              static_cast<int>(b));
+      append(statics, *body.mesh);
+    }
   if (!statics.triangles.empty()) environment_.emplace(std::move(statics));
+}
+
+void VisibilityAgent::display(const StateData& state, std::vector<ContactSegment>& lines) const {
+  lines.clear();
+  const Eigen::Isometry3d eye = eye_pose(state.q.at(p_.actor));
+  if ((p_.target - eye.translation()).norm() == 0.0) return;
+  const CollisionModel cone(make_view_cone(eye.translation(), p_.target, radius_));
+  const auto r = collision_length(cone, Eigen::Isometry3d::Identity(), *environment_,
+                                  Eigen::Isometry3d::Identity(), /*want_segments=*/true);
+  for (const auto& s : r.segments)
+    lines.push_back(ContactSegment{s.a, s.b, -1, environment_bodies_.body_of(s.triangle_b)});
 }
 
 Eigen::Isometry3d VisibilityAgent::eye_pose(const std::vector<double>& q) const {

@@ -231,7 +231,7 @@ CollisionResult evaluate_pairs(const CollisionModel& a, const Eigen::Isometry3d&
   for (const auto& [ia, ib] : pairs) {
     const auto& ta = fa[ia];
     const auto& tb = fb[ib];
-    const auto hit =
+    auto hit =
         intersect_triangles(pose_a * va[ta[0]], pose_a * va[ta[1]], pose_a * va[ta[2]],
                             pose_b * vb[tb[0]], pose_b * vb[tb[1]], pose_b * vb[tb[2]]);
     if (hit.kind == ContactKind::None) continue;
@@ -241,7 +241,11 @@ CollisionResult evaluate_pairs(const CollisionModel& a, const Eigen::Isometry3d&
     } else {
       ++r.touching_pairs;
     }
-    if (want_segments && hit.kind == ContactKind::Crossing) r.segments.push_back(hit);
+    if (want_segments && hit.kind == ContactKind::Crossing) {
+      hit.triangle_a = ia;
+      hit.triangle_b = ib;
+      r.segments.push_back(hit);
+    }
   }
   return r;
 }

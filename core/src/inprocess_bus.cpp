@@ -1,5 +1,7 @@
 #include "dmu/core/inprocess_bus.hpp"
 
+#include <algorithm>
+
 namespace dmu {
 
 void InProcessBus::inject(ServerInput input) {
@@ -19,6 +21,7 @@ void InProcessBus::Server::publish_description(const SessionDescription& d) {
   {
     std::lock_guard lock(bus_.mutex_);
     bus_.description_ = d;
+    ++bus_.description_version_;
   }
   bus_.to_agents_cv_.notify_all();
 }
@@ -27,6 +30,7 @@ void InProcessBus::Server::publish_state(const StateData& s) {
   {
     std::lock_guard lock(bus_.mutex_);
     bus_.state_ = s;
+    ++bus_.state_version_;
   }
   bus_.to_agents_cv_.notify_all();
 }
@@ -43,6 +47,7 @@ void InProcessBus::Server::publish_status(const SessionStatusData& s) {
   {
     std::lock_guard lock(bus_.mutex_);
     bus_.status_ = s;
+    ++bus_.status_version_;
   }
   bus_.to_agents_cv_.notify_all();
 }
@@ -98,6 +103,74 @@ std::optional<StateData> InProcessBus::Agent::next_state(const std::optional<Sta
   };
   if (!bus_.to_agents_cv_.wait_until(lock, deadline, newer)) return std::nullopt;
   return bus_.state_;
+}
+
+bool InProcessBus::Agent::display_wanted() {
+  std::lock_guard lock(bus_.mutex_);
+  return bus_.viewers_ > 0;
+}
+
+void InProcessBus::Agent::publish_display(const AgentDisplayData& d) {
+  {
+    std::lock_guard lock(bus_.mutex_);
+    bus_.displays_.push_back(d);
+  }
+  bus_.to_agents_cv_.notify_all();
+}
+
+InProcessBus::Viewer::Viewer(InProcessBus& bus) : bus_(bus) {
+  std::lock_guard lock(bus_.mutex_);
+  ++bus_.viewers_;
+}
+
+InProcessBus::Viewer::~Viewer() {
+  std::lock_guard lock(bus_.mutex_);
+  --bus_.viewers_;
+}
+
+std::optional<SessionStatusData> InProcessBus::Viewer::status(Clock::time_point deadline) {
+  std::unique_lock lock(bus_.mutex_);
+  bus_.to_agents_cv_.wait_until(lock, deadline, [&] { return bus_.status_.has_value(); });
+  return bus_.status_;
+}
+
+std::optional<EventData> InProcessBus::Viewer::next_event(Clock::time_point deadline) {
+  std::unique_lock lock(bus_.mutex_);
+  if (!bus_.to_agents_cv_.wait_until(lock, deadline,
+                                     [&] { return bus_.events_.size() > events_seen_; }))
+    return std::nullopt;
+  return bus_.events_[events_seen_++];
+}
+
+bool InProcessBus::Viewer::take(ViewerUpdate& out, Clock::time_point deadline) {
+  out = ViewerUpdate{};
+  std::unique_lock lock(bus_.mutex_);
+  auto news = [&] {
+    return bus_.description_version_ != description_seen_ || bus_.state_version_ != state_seen_ ||
+           bus_.status_version_ != status_seen_ || bus_.events_.size() > events_seen_ ||
+           bus_.displays_.size() > displays_seen_;
+  };
+  if (!bus_.to_agents_cv_.wait_until(lock, deadline, news)) return false;
+  if (bus_.description_version_ != description_seen_) out.description = bus_.description_;
+  if (bus_.state_version_ != state_seen_) out.state = bus_.state_;
+  if (bus_.status_version_ != status_seen_) out.status = bus_.status_;
+  description_seen_ = bus_.description_version_;
+  state_seen_ = bus_.state_version_;
+  status_seen_ = bus_.status_version_;
+  out.events.assign(bus_.events_.begin() + static_cast<std::ptrdiff_t>(events_seen_),
+                    bus_.events_.end());
+  events_seen_ = bus_.events_.size();
+  for (std::size_t i = displays_seen_; i < bus_.displays_.size(); ++i) {
+    const auto& d = bus_.displays_[i];
+    auto same = std::find_if(out.displays.begin(), out.displays.end(),
+                             [&](const AgentDisplayData& o) { return o.agent_id == d.agent_id; });
+    if (same != out.displays.end())
+      *same = d;
+    else
+      out.displays.push_back(d);
+  }
+  displays_seen_ = bus_.displays_.size();
+  return true;
 }
 
 }  // namespace dmu

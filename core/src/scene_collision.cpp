@@ -22,36 +22,49 @@ std::size_t frame_of(const Actor& actor, const Body& body) {
 
 }  // namespace
 
+int BodyRanges::body_of(std::uint32_t triangle) const {
+  auto it = std::upper_bound(ranges_.begin(), ranges_.end(), triangle,
+                             [](std::uint32_t t, const auto& r) { return t < r.first; });
+  return it == ranges_.begin() ? -1 : std::prev(it)->second;
+}
+
 ActorCollision::ActorCollision(const SceneModel& model, std::size_t actor)
     : actors_(model.actors), actor_(actor) {
   assert(actor < model.actors.size());
-  Mesh statics;
-  std::vector<const Body*> static_bodies;
-  // (actor, frame) -> mesh and its bodies
-  std::map<std::pair<std::size_t, std::size_t>, std::pair<Mesh, std::vector<const Body*>>> by_frame;
-  for (const auto& body : model.bodies) {
-    if (body.actor.empty()) {
-      append(statics, *body.mesh);
-      static_bodies.push_back(&body);
-    } else if (const auto a = model.actor_index(body.actor)) {
-      auto& [mesh, names] = by_frame[{*a, frame_of(model.actors[*a], body)}];
+  struct Merged {
+    Mesh mesh;
+    std::vector<const Body*> bodies;
+    BodyRanges ranges;
+    void add(const Body& body, int index) {
+      ranges.add(static_cast<std::uint32_t>(mesh.triangles.size()), index);
       append(mesh, *body.mesh);
-      names.push_back(&body);
+      bodies.push_back(&body);
     }
+  };
+  Merged statics;
+  // (actor, frame) -> its bodies merged
+  std::map<std::pair<std::size_t, std::size_t>, Merged> by_frame;
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+    const Body& body = model.bodies[b];
+    if (body.actor.empty())
+      statics.add(body, static_cast<int>(b));
+    else if (const auto a = model.actor_index(body.actor))
+      by_frame[{*a, frame_of(model.actors[*a], body)}].add(body, static_cast<int>(b));
   }
   std::vector<std::vector<const Body*>> part_bodies, obstacle_bodies;  // during construction
   for (auto& [key, entry] : by_frame) {
     if (key.first == actor) {
-      parts_.push_back(Part{CollisionModel(std::move(entry.first)), key.second});
-      part_bodies.push_back(entry.second);
+      parts_.push_back(Part{CollisionModel(std::move(entry.mesh)), key.second, entry.ranges});
+      part_bodies.push_back(entry.bodies);
     } else {
-      obstacles_.push_back(Obstacle{CollisionModel(std::move(entry.first)), key.first, key.second});
-      obstacle_bodies.push_back(entry.second);
+      obstacles_.push_back(
+          Obstacle{CollisionModel(std::move(entry.mesh)), key.first, key.second, entry.ranges});
+      obstacle_bodies.push_back(entry.bodies);
     }
   }
-  if (!statics.triangles.empty()) {
-    obstacles_.push_back(Obstacle{CollisionModel(std::move(statics)), {}, 0});
-    obstacle_bodies.push_back(static_bodies);
+  if (!statics.mesh.triangles.empty()) {
+    obstacles_.push_back(Obstacle{CollisionModel(std::move(statics.mesh)), {}, 0, statics.ranges});
+    obstacle_bodies.push_back(statics.bodies);
   }
   // A part and an obstacle may touch when every body of one may touch every body of the other.
   auto names = [](const Body* b, const Body* other) {
@@ -114,6 +127,26 @@ CollisionResult ActorCollision::evaluate(const Configuration& q, bool want_segme
     }
   }
   return total;
+}
+
+std::vector<ContactSegment> ActorCollision::contact_lines(const Configuration& q) const {
+  std::vector<ContactSegment> lines;
+  if (parts_.empty()) return lines;
+  std::vector<Eigen::Isometry3d> frames;
+  frame_poses(actors_[actor_], q[actor_], frames);
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    const Obstacle& o = obstacles_[i];
+    const Eigen::Isometry3d opose = obstacle_pose(o, q);
+    for (std::size_t p = 0; p < parts_.size(); ++p) {
+      if (allowed(p, i)) continue;
+      const auto r = collision_length(parts_[p].model, frames[parts_[p].frame], o.model, opose,
+                                      /*want_segments=*/true);
+      for (const auto& s : r.segments)
+        lines.push_back(ContactSegment{s.a, s.b, parts_[p].bodies.body_of(s.triangle_a),
+                                       o.bodies.body_of(s.triangle_b)});
+    }
+  }
+  return lines;
 }
 
 double ActorCollision::default_step(std::size_t dof) const {

@@ -302,6 +302,48 @@ Contribution from_msg(const msg::Contribution& m) {
   return c;
 }
 
+msg::AgentDisplay to_msg(const AgentDisplayData& d) {
+  msg::AgentDisplay m;
+  m.agent_id(d.agent_id);
+  m.session_id(d.session_id);
+  m.tick(d.tick);
+  m.actor(d.actor);
+  m.diagnostics().resize(d.diagnostics.size());
+  for (std::size_t i = 0; i < d.diagnostics.size(); ++i) {
+    m.diagnostics()[i].name(d.diagnostics[i].first);
+    m.diagnostics()[i].value(d.diagnostics[i].second);
+  }
+  m.lines().resize(d.lines.size());
+  for (std::size_t i = 0; i < d.lines.size(); ++i) {
+    auto& l = m.lines()[i];
+    const auto& s = d.lines[i];
+    l.ax(s.a[0]);
+    l.ay(s.a[1]);
+    l.az(s.a[2]);
+    l.bx(s.b[0]);
+    l.by(s.b[1]);
+    l.bz(s.b[2]);
+    l.body_a(s.body_a);
+    l.body_b(s.body_b);
+  }
+  return m;
+}
+
+AgentDisplayData from_msg(const msg::AgentDisplay& m) {
+  AgentDisplayData d;
+  d.agent_id = m.agent_id();
+  d.session_id = m.session_id();
+  d.tick = m.tick();
+  d.actor = m.actor();
+  d.diagnostics.reserve(m.diagnostics().size());
+  for (const auto& x : m.diagnostics()) d.diagnostics.emplace_back(x.name(), x.value());
+  d.lines.reserve(m.lines().size());
+  for (const auto& l : m.lines())
+    d.lines.push_back(
+        DisplaySegment{{l.ax(), l.ay(), l.az()}, {l.bx(), l.by(), l.bz()}, l.body_a(), l.body_b()});
+  return d;
+}
+
 msg::AgentStatus to_msg(const AgentStatusData& s) {
   msg::AgentStatus m;
   m.agent_id(s.agent_id);

@@ -62,6 +62,7 @@ constexpr const char* kControlTopic = "dmu/control";
 constexpr const char* kEventTopic = "dmu/events";
 constexpr const char* kGeometryTopic = "dmu/geometry";
 constexpr const char* kSessionStatusTopic = "dmu/session_status";
+constexpr const char* kDisplayTopic = "dmu/agent_display";
 
 // A dead process must be noticed in about a second (Fast DDS defaults: 20 s).
 // The agent-status writer uses MANUAL_BY_TOPIC liveliness, asserted by a thread of the agent's
@@ -478,10 +479,69 @@ void DdsServerBus::receive(std::vector<ServerInput>& out, Clock::time_point dead
 
 // ---------------------------------------------------------------- agent side
 
+// The description and its geometry chunks, as they arrive (in any order): complete() gives
+// the description, meshes included, once every chunk of its session is here.
+class DescriptionAssembler {
+ public:
+  void on_description(const msg::SceneDescription& m) {
+    pending_ = m;
+    std::erase_if(chunks_,
+                  [&](const msg::GeometryChunk& c) { return c.session_id() != m.session_id(); });
+  }
+  void on_chunk(const msg::GeometryChunk& c) {
+    if (pending_ && c.session_id() != pending_->session_id()) return;  // another session's
+    chunks_.push_back(c);
+  }
+  // The complete description, once; nothing while chunks are missing or they do not add up
+  // (the reason is printed once).
+  std::optional<SessionDescription> complete() {
+    if (!pending_) return std::nullopt;
+    std::size_t mine = 0;
+    for (const auto& c : chunks_) mine += c.session_id() == pending_->session_id();
+    if (mine < pending_->geometry_chunks()) return std::nullopt;
+    SessionDescription d;
+    std::string why;
+    try {
+      d = from_msg(*pending_);
+    } catch (const std::invalid_argument& e) {
+      why = e.what();
+    }
+    if (!why.empty() || !assemble_geometry(*pending_, chunks_, d, why)) {
+      if (why != error_) std::cerr << "dmu: scene geometry refused: " << why << std::endl;
+      error_ = why;
+      return std::nullopt;
+    }
+    pending_.reset();
+    chunks_.clear();
+    chunks_.shrink_to_fit();
+    return d;
+  }
+
+ private:
+  std::optional<msg::SceneDescription> pending_;
+  std::vector<msg::GeometryChunk> chunks_;
+  std::string error_;
+};
+
+// Displays: the newest matters, a lost one is replaced by the next.
+fdds::DataWriterQos display_writer_qos() {
+  fdds::DataWriterQos q = writer_qos(Durability::Volatile, 1);
+  q.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
+  return q;
+}
+fdds::DataReaderQos display_reader_qos() {
+  fdds::DataReaderQos q = reader_qos(Durability::Volatile, 1);
+  q.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
+  return q;
+}
+
 struct DdsAgentBus::Impl : fdds::DataReaderListener {
   Node node;
   fdds::DataWriter* contribution_writer = nullptr;
   fdds::DataWriter* status_writer = nullptr;
+  fdds::DataWriter* display_writer = nullptr;
   fdds::DataReader* description_reader = nullptr;
   fdds::DataReader* state_reader = nullptr;
   fdds::DataReader* geometry_reader = nullptr;
@@ -489,10 +549,7 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
   std::mutex mutex;
   std::condition_variable cv;
   std::optional<SessionDescription> description;
-  // A description whose geometry is still arriving, and the chunks so far.
-  std::optional<msg::SceneDescription> pending;
-  std::vector<msg::GeometryChunk> chunks;
-  std::string geometry_error;
+  DescriptionAssembler assembler;
   std::optional<StateData> state;
   // The liveliness thread sleeps on its own condition variable: sharing `cv` would wake it on
   // every state, one context switch per agent per tick.
@@ -515,6 +572,8 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
                                       writer_qos(Durability::TransientLocal, 1));
     status_writer = node.writer(node.topic<msg::AgentStatusPubSubType>(kStatusTopic),
                                 writer_qos(Durability::TransientLocal, 1, true));
+    display_writer =
+        node.writer(node.topic<msg::AgentDisplayPubSubType>(kDisplayTopic), display_writer_qos());
     description_reader = node.reader(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
                                      reader_qos(Durability::TransientLocal, 1), this);
     state_reader = node.reader(node.topic<msg::SceneStatePubSubType>(kStateTopic),
@@ -532,50 +591,21 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
     });
   }
 
-  // With the mutex held: once every chunk of the pending description is here, the complete
-  // description (meshes included) replaces the current one.
-  void try_complete() {
-    if (!pending) return;
-    std::size_t mine = 0;
-    for (const auto& c : chunks) mine += c.session_id() == pending->session_id();
-    if (mine < pending->geometry_chunks()) return;
-    SessionDescription d;
-    std::string why;
-    try {
-      d = from_msg(*pending);
-    } catch (const std::invalid_argument& e) {
-      why = e.what();
-    }
-    if (!why.empty() || !assemble_geometry(*pending, chunks, d, why)) {
-      if (why != geometry_error) std::cerr << "dmu: scene geometry refused: " << why << std::endl;
-      geometry_error = why;
-      return;
-    }
-    description = std::move(d);
-    pending.reset();
-    chunks.clear();
-    chunks.shrink_to_fit();
-  }
-
   void on_data_available(fdds::DataReader* reader) override {
     if (reader == description_reader) {
       take_all<msg::SceneDescription>(reader,
                                       [&](const msg::SceneDescription& m, const fdds::SampleInfo&) {
                                         std::lock_guard lock(mutex);
-                                        pending = m;
-                                        std::erase_if(chunks, [&](const msg::GeometryChunk& c) {
-                                          return c.session_id() != m.session_id();
-                                        });
-                                        try_complete();
+                                        assembler.on_description(m);
+                                        if (auto d = assembler.complete())
+                                          description = std::move(d);
                                       });
     } else if (reader == geometry_reader) {
       take_all<msg::GeometryChunk>(reader,
                                    [&](const msg::GeometryChunk& c, const fdds::SampleInfo&) {
                                      std::lock_guard lock(mutex);
-                                     if (pending && c.session_id() != pending->session_id())
-                                       return;  // another session's
-                                     chunks.push_back(c);
-                                     try_complete();
+                                     assembler.on_chunk(c);
+                                     if (auto d = assembler.complete()) description = std::move(d);
                                    });
     } else if (reader == state_reader) {
       take_all<msg::SceneState>(reader, [&](const msg::SceneState& m, const fdds::SampleInfo&) {
@@ -603,6 +633,17 @@ void DdsAgentBus::announce(const AgentStatusData& s) {
 void DdsAgentBus::publish(const Contribution& c) {
   auto m = to_msg(c);
   impl_->contribution_writer->write(&m);
+}
+
+bool DdsAgentBus::display_wanted() {
+  fdds::PublicationMatchedStatus matched;
+  impl_->display_writer->get_publication_matched_status(matched);
+  return matched.current_count > 0;
+}
+
+void DdsAgentBus::publish_display(const AgentDisplayData& d) {
+  auto m = to_msg(d);
+  impl_->display_writer->write(&m);
 }
 
 std::optional<SessionDescription> DdsAgentBus::description(Clock::time_point deadline) {
@@ -714,6 +755,161 @@ std::optional<EventData> DdsControlBus::next_event(Clock::time_point deadline) {
   EventData e = std::move(impl_->events.front());
   impl_->events.pop_front();
   return e;
+}
+
+// ---------------------------------------------------------------- viewer side
+
+struct DdsViewerBus::Impl : fdds::DataReaderListener {
+  Node node;
+  fdds::DataWriter* control_writer = nullptr;
+  fdds::DataReader* description_reader = nullptr;
+  fdds::DataReader* geometry_reader = nullptr;
+  fdds::DataReader* state_reader = nullptr;
+  fdds::DataReader* session_status_reader = nullptr;
+  fdds::DataReader* event_reader = nullptr;
+  fdds::DataReader* display_reader = nullptr;
+
+  std::mutex mutex;
+  std::condition_variable cv;
+  DescriptionAssembler assembler;
+  ViewerUpdate pending;                     // what arrived since the last take()
+  std::optional<SessionStatusData> status;  // the latest, for status()
+  std::size_t events_for_next = 0;          // of pending.events, those next_event() has not seen
+
+  ~Impl() override { node.close(); }
+
+  explicit Impl(const DdsOptions& o) : node(o) {
+    control_writer = node.writer(node.topic<msg::ControlPubSubType>(kControlTopic),
+                                 writer_qos(Durability::Volatile, 64));
+    description_reader = node.reader(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
+                                     reader_qos(Durability::TransientLocal, 1), this);
+    geometry_reader = node.reader(node.topic<msg::GeometryChunkPubSubType>(kGeometryTopic),
+                                  geometry_reader_qos(), this);
+    state_reader = node.reader(node.topic<msg::SceneStatePubSubType>(kStateTopic),
+                               reader_qos(Durability::TransientLocal, 1), this);
+    session_status_reader =
+        node.reader(node.topic<msg::SessionStatusPubSubType>(kSessionStatusTopic),
+                    reader_qos(Durability::TransientLocal, 1), this);
+    event_reader = node.reader(node.topic<msg::EventPubSubType>(kEventTopic),
+                               reader_qos(Durability::Volatile, 256), this);
+    display_reader = node.reader(node.topic<msg::AgentDisplayPubSubType>(kDisplayTopic),
+                                 display_reader_qos(), this);
+    node.enable_readers();
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    if (reader == description_reader) {
+      take_all<msg::SceneDescription>(reader,
+                                      [&](const msg::SceneDescription& m, const fdds::SampleInfo&) {
+                                        std::lock_guard lock(mutex);
+                                        assembler.on_description(m);
+                                        if (auto d = assembler.complete())
+                                          pending.description = std::move(d);
+                                      });
+    } else if (reader == geometry_reader) {
+      take_all<msg::GeometryChunk>(reader,
+                                   [&](const msg::GeometryChunk& c, const fdds::SampleInfo&) {
+                                     std::lock_guard lock(mutex);
+                                     assembler.on_chunk(c);
+                                     if (auto d = assembler.complete())
+                                       pending.description = std::move(d);
+                                   });
+    } else if (reader == state_reader) {
+      take_all<msg::SceneState>(reader, [&](const msg::SceneState& m, const fdds::SampleInfo&) {
+        auto st = from_msg(m);
+        std::lock_guard lock(mutex);
+        pending.state = std::move(st);
+      });
+    } else if (reader == session_status_reader) {
+      take_all<msg::SessionStatus>(reader,
+                                   [&](const msg::SessionStatus& m, const fdds::SampleInfo&) {
+                                     auto st = from_msg(m);
+                                     std::lock_guard lock(mutex);
+                                     status = st;
+                                     pending.status = std::move(st);
+                                   });
+    } else if (reader == event_reader) {
+      take_all<msg::Event>(reader, [&](const msg::Event& m, const fdds::SampleInfo&) {
+        auto e = from_msg(m);
+        std::lock_guard lock(mutex);
+        pending.events.push_back(std::move(e));
+        if (pending.events.size() > 4096) {  // nobody taking: keep the newest
+          pending.events.erase(pending.events.begin());
+          if (events_for_next > 0) --events_for_next;
+        }
+      });
+    } else if (reader == display_reader) {
+      take_all<msg::AgentDisplay>(reader, [&](const msg::AgentDisplay& m, const fdds::SampleInfo&) {
+        auto d = from_msg(m);
+        std::lock_guard lock(mutex);
+        auto& displays = pending.displays;
+        auto same = std::find_if(displays.begin(), displays.end(), [&](const AgentDisplayData& o) {
+          return o.agent_id == d.agent_id;
+        });
+        if (same != displays.end())
+          *same = std::move(d);
+        else if (displays.size() < static_cast<std::size_t>(kMaxAgents))
+          displays.push_back(std::move(d));
+      });
+    }
+    cv.notify_all();
+  }
+};
+
+DdsViewerBus::DdsViewerBus(const DdsOptions& options) {
+  DdsOptions o = options;
+  if (o.participant_name == "dmu") o.participant_name = "dmu-viewer";
+  impl_ = std::make_unique<Impl>(o);
+}
+DdsViewerBus::~DdsViewerBus() = default;
+
+bool DdsViewerBus::connected(Clock::time_point deadline) {
+  while (true) {
+    fdds::PublicationMatchedStatus matched;
+    impl_->control_writer->get_publication_matched_status(matched);
+    fdds::SubscriptionMatchedStatus hearing;
+    impl_->event_reader->get_subscription_matched_status(hearing);
+    {
+      std::lock_guard lock(impl_->mutex);
+      if (matched.current_count > 0 && hearing.current_count > 0 && impl_->status) return true;
+    }
+    if (Clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+void DdsViewerBus::send(const ControlData& c) {
+  auto m = to_msg(c);
+  if (!impl_->control_writer->write(&m))
+    throw std::runtime_error("cannot publish the control command");
+}
+
+std::optional<SessionStatusData> DdsViewerBus::status(Clock::time_point deadline) {
+  std::unique_lock lock(impl_->mutex);
+  impl_->cv.wait_until(lock, deadline, [&] { return impl_->status.has_value(); });
+  return impl_->status;
+}
+
+// Events go to take(); next_event() sees the ones take() has not moved out yet.
+std::optional<EventData> DdsViewerBus::next_event(Clock::time_point deadline) {
+  std::unique_lock lock(impl_->mutex);
+  auto& i = *impl_;
+  if (!i.cv.wait_until(lock, deadline, [&] { return i.pending.events.size() > i.events_for_next; }))
+    return std::nullopt;
+  return i.pending.events[i.events_for_next++];
+}
+
+bool DdsViewerBus::take(ViewerUpdate& out, Clock::time_point deadline) {
+  out = ViewerUpdate{};
+  std::unique_lock lock(impl_->mutex);
+  auto& p = impl_->pending;
+  auto any = [&] {
+    return p.description || p.state || p.status || !p.events.empty() || !p.displays.empty();
+  };
+  if (!impl_->cv.wait_until(lock, deadline, any)) return false;
+  std::swap(out, p);
+  impl_->events_for_next = 0;
+  return true;
 }
 
 }  // namespace dmu::dds

@@ -4,6 +4,7 @@
 // cleanly when asked or when the session ends.
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -27,6 +28,9 @@ struct AgentOptions {
   std::function<std::unique_ptr<AgentAlgorithm>(const SessionDescription&, std::size_t)> make;
   // Called after every contribution is published (the operator bridge stops a finished replay).
   std::function<void(const StateData&, const Contribution&)> after_publish;
+  // At most one display (AgentDisplayData) per period, and only while a viewer listens: a
+  // lockstep run ticks far faster than anyone watches.
+  std::chrono::milliseconds display_period{30};
 };
 
 struct AgentRunStats {

@@ -24,6 +24,13 @@ class AgentAlgorithm {
   // What the agent wants the blackboard to log about itself (its status message); the runtime
   // announces a change after compute().
   virtual std::string status_message() const { return {}; }
+  // What a viewer draws of the agent's work at `state`, after compute() at the same state: the
+  // intersection lines it found. Called only while a viewer watches, so it may cost an extra
+  // evaluation; it must not change later contributions (lockstep runs stay identical).
+  virtual void display(const StateData& state, std::vector<ContactSegment>& lines) const {
+    (void)state;
+    (void)lines;
+  }
 };
 
 // Bad agent parameters in a scenario, or an agent that does not fit its actor.
@@ -31,6 +38,13 @@ class AgentConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+struct HeadParams;
+struct VisibilityParams;
+// The parameters of a head or visibility agent of the description, as make_agent() reads
+// them (the viewer draws comfort bands and cones from them). Throw AgentConfigError.
+HeadParams head_params(const SessionDescription& description, std::size_t agent);
+VisibilityParams visibility_params(const SessionDescription& description, std::size_t agent);
 
 // The kinds this build knows, for --help and error messages.
 const std::vector<std::string>& agent_kinds();
@@ -82,6 +96,7 @@ class RepulsionAgent final : public AgentAlgorithm {
   RepulsionAgent(const SessionDescription& d, std::size_t actor, std::vector<std::size_t> dofs,
                  std::vector<std::optional<double>> steps);
   void compute(const StateData& state, Contribution& out) override;
+  void display(const StateData& state, std::vector<ContactSegment>& lines) const override;
   const ActorCollision& collision() const { return collision_; }
 
  private:
@@ -138,6 +153,8 @@ class VisibilityAgent final : public AgentAlgorithm {
  public:
   VisibilityAgent(const SessionDescription& d, VisibilityParams p);
   void compute(const StateData& state, Contribution& out) override;
+  // The cone's intersection line with the environment at the current ε_c.
+  void display(const StateData& state, std::vector<ContactSegment>& lines) const override;
   double cone_radius() const { return radius_; }
   bool has_environment() const { return environment_.has_value(); }
 
@@ -152,6 +169,7 @@ class VisibilityAgent final : public AgentAlgorithm {
   VisibilityParams p_;
   std::vector<std::string> names_;
   std::optional<CollisionModel> environment_;
+  BodyRanges environment_bodies_;
   double radius_;
 };
 

@@ -34,6 +34,10 @@ class AgentBus {
   // another session); waits until `deadline`.
   virtual std::optional<StateData> next_state(const std::optional<StateData>& after,
                                               Clock::time_point deadline) = 0;
+  // Whether a viewer listens to this agent's display (dmu/agent_display); only then does the
+  // runtime compute and publish one.
+  virtual bool display_wanted() { return false; }
+  virtual void publish_display(const AgentDisplayData& d) { (void)d; }
 };
 
 // The control channel's client end (dmu-ctl, the viewer).
@@ -47,6 +51,23 @@ class ControlBus {
   virtual std::optional<SessionStatusData> status(Clock::time_point deadline) = 0;
   // The next event not taken yet (waits until `deadline`).
   virtual std::optional<EventData> next_event(Clock::time_point deadline) = 0;
+};
+
+// What a viewer reads: everything the blackboard publishes, the agents' displays, and the
+// control channel to act with.
+struct ViewerUpdate {
+  std::optional<SessionDescription> description;  // a new session's (meshes included)
+  std::optional<StateData> state;                 // the latest, if newer than the last taken
+  std::optional<SessionStatusData> status;        // the latest, if new
+  std::vector<EventData> events;                  // in arrival order
+  std::vector<AgentDisplayData> displays;         // the latest per agent since the last take
+};
+
+class ViewerBus : public ControlBus {
+ public:
+  // Moves what arrived since the last call into `out` (cleared first); waits until something
+  // has, or `deadline` passes. Returns whether anything is in `out`.
+  virtual bool take(ViewerUpdate& out, Clock::time_point deadline) = 0;
 };
 
 }  // namespace dmu

@@ -20,6 +20,8 @@ enum class ContactKind { None, Crossing, Touching, Coplanar };
 struct TriangleIntersection {
   ContactKind kind = ContactKind::None;
   Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();  // the segment
+  // The pair's triangles in their meshes (set by evaluate_pairs; 0 from intersect_triangles).
+  std::uint32_t triangle_a = 0, triangle_b = 0;
   double length() const { return kind == ContactKind::Crossing ? (b - a).norm() : 0.0; }
 };
 

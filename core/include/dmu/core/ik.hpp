@@ -70,8 +70,8 @@ struct IkSolution {
 // halving a step that would leave the aspect, until within the tolerances, or no step helps
 // (unreachable from this aspect, or beyond reach), or max_iterations.
 IkSolution solve_ik(const Actor& actor, std::vector<double> q, const std::vector<std::size_t>& dofs,
-                    const IkTarget& target, double position_tolerance,
-                    double orientation_tolerance, const IkOptions& options = {},
-                    int max_iterations = 2000, double max_step = 0.05);
+                    const IkTarget& target, double position_tolerance, double orientation_tolerance,
+                    const IkOptions& options = {}, int max_iterations = 2000,
+                    double max_step = 0.05);
 
 }  // namespace dmu

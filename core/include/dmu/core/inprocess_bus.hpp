@@ -33,6 +33,8 @@ class InProcessBus {
     std::optional<SessionDescription> description(Clock::time_point deadline) override;
     std::optional<StateData> next_state(const std::optional<StateData>& after,
                                         Clock::time_point deadline) override;
+    bool display_wanted() override;
+    void publish_display(const AgentDisplayData& d) override;
 
    private:
     InProcessBus& bus_;
@@ -51,6 +53,25 @@ class InProcessBus {
     std::size_t next_ = 0;  // events taken so far
   };
 
+  // A viewer: agents publish displays while one exists.
+  class Viewer final : public ViewerBus {
+   public:
+    explicit Viewer(InProcessBus& bus);
+    ~Viewer() override;
+    Viewer(const Viewer&) = delete;
+    Viewer& operator=(const Viewer&) = delete;
+    bool connected(Clock::time_point) override { return true; }
+    void send(const ControlData& c) override { bus_.inject(c); }
+    std::optional<SessionStatusData> status(Clock::time_point deadline) override;
+    std::optional<EventData> next_event(Clock::time_point deadline) override;
+    bool take(ViewerUpdate& out, Clock::time_point deadline) override;
+
+   private:
+    InProcessBus& bus_;
+    std::uint64_t description_seen_ = 0, state_seen_ = 0, status_seen_ = 0;
+    std::size_t events_seen_ = 0, displays_seen_ = 0;
+  };
+
   // What a transport's liveliness tracking would report, and what a controller would send.
   void inject(ServerInput input);
   std::vector<EventData> events() const;
@@ -65,6 +86,10 @@ class InProcessBus {
   std::optional<StateData> state_;
   std::vector<EventData> events_;
   std::optional<SessionStatusData> status_;
+  // Versions of what was published, for viewers to tell what is new.
+  std::uint64_t description_version_ = 0, state_version_ = 0, status_version_ = 0;
+  std::vector<AgentDisplayData> displays_;
+  int viewers_ = 0;
 };
 
 }  // namespace dmu

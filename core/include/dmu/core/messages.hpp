@@ -2,6 +2,7 @@
 // What crosses the bus, in core types. The DDS adapter (dds/) converts these to and from the
 // IDL types; the in-process bus passes them as they are.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -153,6 +154,23 @@ struct SessionStatusData {
   std::vector<Waypoint> waypoints;
   std::string result;  // once stopped: why
 };
+
+// What an agent shows a viewer of its last contribution (topic dmu/agent_display): published
+// only while a viewer listens, never read by the blackboard. Untrusted on read like the rest.
+struct DisplaySegment {
+  std::array<double, 3> a{}, b{};
+  std::int32_t body_a = -1, body_b = -1;  // indices into the description's bodies; -1: none
+};
+
+struct AgentDisplayData {
+  std::string agent_id;
+  std::string session_id;
+  std::uint64_t tick = 0;  // the state it was computed at
+  std::string actor;
+  std::vector<std::pair<std::string, double>> diagnostics;  // the contribution's
+  std::vector<DisplaySegment> lines;                        // intersection lines, world frame
+};
+inline constexpr std::size_t kMaxDisplaySegments = 4096;  // more are cut (a display only)
 
 // What the blackboard receives. AgentSeen/AgentLost come from the transport's liveliness
 // tracking, not from a message an agent sends.

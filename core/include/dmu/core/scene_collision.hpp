@@ -19,6 +19,25 @@ struct CollisionGradient {
   std::size_t evaluations = 0;      // evaluations of l (1 + 2 per DOF when colliding)
 };
 
+// A piece of an intersection line, for display: world frame, with the bodies whose surfaces
+// cross there (indices into SceneModel::bodies; -1 for a surface that is no body, such as a
+// view cone).
+struct ContactSegment {
+  Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
+  int body_a = -1, body_b = -1;
+};
+
+// Which body a triangle of a merged mesh came from: the meshes of several bodies appended in
+// order, each starting at a first triangle.
+class BodyRanges {
+ public:
+  void add(std::uint32_t first_triangle, int body) { ranges_.emplace_back(first_triangle, body); }
+  int body_of(std::uint32_t triangle) const;  // -1 when empty
+
+ private:
+  std::vector<std::pair<std::uint32_t, int>> ranges_;  // ascending first triangles
+};
+
 // Reused between calls so that a gradient allocates nothing once warm.
 struct CollisionWorkspace {
   std::vector<std::vector<TrianglePair>> pairs;  // per obstacle
@@ -39,6 +58,8 @@ class ActorCollision {
   std::size_t obstacle_triangles() const;
 
   CollisionResult evaluate(const Configuration& q, bool want_segments = false) const;
+  // The intersection line at q, segment by segment, with the bodies on both sides.
+  std::vector<ContactSegment> contact_lines(const Configuration& q) const;
 
   // Central differences: (l(q + h e_j) - l(q - h e_j)) / 2h per DOF j. One traversal of the
   // hierarchies collects every pair within the largest displacement the steps can cause; the
@@ -55,11 +76,13 @@ class ActorCollision {
   struct Part {
     CollisionModel model;
     std::size_t frame;  // index into frame_poses() of the actor
+    BodyRanges bodies;
   };
   struct Obstacle {
     CollisionModel model;
     std::optional<std::size_t> actor;  // empty: static, world frame
     std::size_t frame = 0;
+    BodyRanges bodies;
   };
   // Whether part p and obstacle i may touch (Body::may_touch): their pair is not evaluated.
   bool allowed(std::size_t p, std::size_t i) const { return allowed_[i * parts_.size() + p]; }

@@ -29,6 +29,8 @@ void fill_msg(const StateData& s, msg::SceneState& m);
 StateData from_msg(const msg::SceneState& m);
 msg::Contribution to_msg(const Contribution& c);
 Contribution from_msg(const msg::Contribution& m);
+msg::AgentDisplay to_msg(const AgentDisplayData& d);
+AgentDisplayData from_msg(const msg::AgentDisplay& m);
 msg::AgentStatus to_msg(const AgentStatusData& s);
 AgentStatusData from_msg(const msg::AgentStatus& m);
 msg::Control to_msg(const ControlData& c);

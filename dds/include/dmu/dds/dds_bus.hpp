@@ -56,6 +56,25 @@ class DdsAgentBus final : public AgentBus {
   std::optional<SessionDescription> description(Clock::time_point deadline) override;
   std::optional<StateData> next_state(const std::optional<StateData>& after,
                                       Clock::time_point deadline) override;
+  bool display_wanted() override;
+  void publish_display(const AgentDisplayData& d) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// A viewer: reads every topic the blackboard writes and the agents' displays; sends controls.
+// Joins no session (announces nothing): any number can watch.
+class DdsViewerBus final : public ViewerBus {
+ public:
+  explicit DdsViewerBus(const DdsOptions& options);
+  ~DdsViewerBus() override;
+  bool connected(Clock::time_point deadline) override;
+  void send(const ControlData& c) override;
+  std::optional<SessionStatusData> status(Clock::time_point deadline) override;
+  std::optional<EventData> next_event(Clock::time_point deadline) override;
+  bool take(ViewerUpdate& out, Clock::time_point deadline) override;
 
  private:
   struct Impl;
