@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Installs every Debian package dmu-agents needs to build, test and run (Debian 12).
 # Idempotent, and quick when everything is there: apt is not touched then.
+# Usage: deploy/setup.sh [--tests]   (--tests: also the browser the viewer's tests drive)
 set -euo pipefail
+tests=false
+[[ ${1:-} == --tests ]] && tests=true
 
 packages=(
   g++ cmake ninja-build pkg-config
@@ -16,6 +19,13 @@ packages=(
   libgtest-dev                                              # tests
   iproute2 nftables                                         # tests: hosts as network namespaces
 )
+# The viewer's page is bundled with npm (three.js, uPlot from the npm registry). A Node.js the
+# machine already has (e.g. NodeSource's) is kept: Debian's nodejs package would conflict.
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  packages+=(nodejs npm)
+fi
+# The viewer's browser tests: Debian's chromium, driven headless by playwright-core.
+$tests && packages+=(chromium)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -97,9 +97,9 @@ std::optional<StateData> InProcessBus::Agent::next_state(const std::optional<Sta
                                                          Clock::time_point deadline) {
   std::unique_lock lock(bus_.mutex_);
   auto newer = [&] {
-    return bus_.state_ &&
-           (!after || bus_.state_->session_id != after->session_id ||
-            bus_.state_->tick > after->tick || bus_.state_->running != after->running);
+    const auto& s = bus_.state_;
+    return s && (!after || s->session_id != after->session_id || s->tick > after->tick ||
+                 s->running != after->running || (s->tick == after->tick && s->due != after->due));
   };
   if (!bus_.to_agents_cv_.wait_until(lock, deadline, newer)) return std::nullopt;
   return bus_.state_;

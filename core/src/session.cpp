@@ -703,8 +703,22 @@ struct Session::Impl {
     if (s.options_.hold_for_start && !start_requested) {
       phase = SessionPhase::WaitingForStart;
       publish_status(true);
+      // Held, the session is set up: controls apply at once, and the state of tick 0, with
+      // nobody due, shows viewers where everything stands (and agents do nothing with it).
+      auto publish_held = [&] {
+        StateData held = state(true);
+        held.due.clear();
+        s.bus_.publish_state(held);
+      };
+      publish_held();
       log("waiting for a start command (dmu-ctl start)...");
-      receive_until(Clock::time_point::max(), stop, [&] { return start_requested; });
+      receive_until(Clock::time_point::max(), stop, [&] {
+        if (!pending_controls.empty()) {
+          apply_controls();
+          publish_held();
+        }
+        return start_requested;
+      });
       if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
     }
     phase = SessionPhase::Running;

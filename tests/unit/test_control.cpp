@@ -562,7 +562,7 @@ TEST(Control, StartIsRefusedWhenTheSessionIsNotHeld) {
   run.stop();
 }
 
-TEST(Control, AHeldSessionTicksOnlyAfterStart) {
+TEST(Control, AHeldSessionTicksOnlyAfterStartAndAppliesControlsAtOnce) {
   ControlledRun run(kRunning, "held", /*hold=*/true);
   const SessionStatusData waiting = run.status(
       [](const SessionStatusData& s) { return s.phase == SessionPhase::WaitingForStart; });
@@ -571,34 +571,38 @@ TEST(Control, AHeldSessionTicksOnlyAfterStart) {
     EXPECT_TRUE(a.alive) << a.id;
     EXPECT_EQ(a.contributions, 0u) << a.id;
   }
-  // A command waits for a tick, and none comes while the session is held.
-  const std::uint64_t pause = run.post(command(ControlCommand::PauseAgent, "spin"));
-  EXPECT_FALSE(run.answer(pause, 200ms));
+  // Held, the session is being set up: a command applies at once, at tick 0, before any
+  // tick (the viewer's user pauses agents and places targets, then starts).
+  const ControlAnswer paused = run.send(command(ControlCommand::PauseAgent, "spin"));
+  ASSERT_TRUE(paused.applied) << paused.text;
+  EXPECT_EQ(paused.tick, 0u);
+  const ControlAnswer placed = run.send(add_at({0.5, 0.25}));
+  ASSERT_TRUE(placed.applied) << placed.text;
+  const SessionStatusData set_up = run.status(
+      [](const SessionStatusData& s) { return !s.waypoints.empty() && s.agents[1].paused; });
+  EXPECT_EQ(set_up.phase, SessionPhase::WaitingForStart);
+  EXPECT_EQ(set_up.waypoints[0].x, 0.5);
   for (const auto& e : run.events()) EXPECT_NE(e.kind, EventKind::SessionStarted);
-  EXPECT_EQ(run.status([](const auto&) { return true; }).phase, SessionPhase::WaitingForStart);
 
   const ControlAnswer started = run.send(command(ControlCommand::Start));
   ASSERT_TRUE(started.applied) << started.text;
   EXPECT_EQ(started.text, "start requested by test");
   EXPECT_EQ(started.tick, 0u);
-  // The pause applies at the first tick: spin never contributes.
-  const auto paused = run.answer(pause);
-  ASSERT_TRUE(paused);
-  EXPECT_TRUE(paused->applied) << paused->text;
-  EXPECT_EQ(paused->tick, 0u);
   run.advance_to(10);
   const ControlAnswer again = run.send(command(ControlCommand::Start));
   EXPECT_FALSE(again.applied);
   EXPECT_EQ(again.text, "the session is already running");
   const SessionResult r = run.stop();
-  EXPECT_EQ(r.agents[1].contributions, 0u);
-  EXPECT_GE(r.agents[0].contributions, 10u);
+  EXPECT_EQ(r.agents[1].contributions, 0u);   // spin: paused from before tick 0
+  EXPECT_GE(r.agents[0].contributions, 10u);  // the agents took tick 0 once it had them due
   const auto rows = run.trajectory();
   ASSERT_GE(rows.size(), 11u);
   for (std::size_t i = 0; i < rows.size(); ++i) {
     EXPECT_EQ(rows[i].tick, i);  // ticking began at 0, with the Start
     EXPECT_FALSE(rows[i].has("spin"));
   }
+  // The waypoint placed while held was the attraction's goal from tick 0: x, y both grew.
+  EXPECT_GT(rows[5].y, 0.0);
 }
 
 TEST(Control, MoveSetsDofsClampedToTheirLimitsAndResetGoesBackToTheStart) {
@@ -694,10 +698,10 @@ void expect_detour_via(const ControlledRun& run, const SessionResult& r, double 
 
 TEST(Control, AWaypointByCoordinatesIsTheAttractionGoalUntilReached) {
   ControlledRun run(kGoal, "waypoint-xy", /*hold=*/true);
-  // Queued before the start: the waypoint is in the database from tick 0 on.
+  // Placed while held (applied at once): the waypoint is in the database from tick 0 on.
   const std::uint64_t add = run.post(add_at({0, 1}, 0.03));
-  ASSERT_TRUE(run.send(command(ControlCommand::Start)).applied);
   const auto added = run.answer(add);
+  ASSERT_TRUE(run.send(command(ControlCommand::Start)).applied);
   ASSERT_TRUE(added);
   EXPECT_TRUE(added->applied) << added->text;
   EXPECT_EQ(added->tick, 0u);
@@ -713,8 +717,8 @@ TEST(Control, AWaypointByCoordinatesIsTheAttractionGoalUntilReached) {
 TEST(Control, AWaypointByTargetNameTakesTheTargetsPositionAndTheGoalsTolerance) {
   ControlledRun run(kGoal, "waypoint-name", /*hold=*/true);
   const std::uint64_t add = run.post(add_named("via", "mobile"));
-  ASSERT_TRUE(run.send(command(ControlCommand::Start)).applied);
   const auto added = run.answer(add);
+  ASSERT_TRUE(run.send(command(ControlCommand::Start)).applied);
   ASSERT_TRUE(added);
   EXPECT_TRUE(added->applied) << added->text;
   EXPECT_EQ(added->text, "intermediate target for 'mobile' at (0, 1, 0) within 0.025 m");
@@ -729,7 +733,7 @@ TEST(Control, RemovedWaypointsAreNoLongerGoals) {
     const std::uint64_t a = run.post(add_named("via"));
     const std::uint64_t b = run.post(add_at({2, 1}, 0.03));
     const std::uint64_t rm = run.post(remove_waypoint(0, "mobile"));
-    ASSERT_TRUE(run.send(command(ControlCommand::Start)).applied);
+    // Held, each applies at once, in order; the answers come before the start.
     for (auto id : {a, b}) {
       const auto ans = run.answer(id);
       ASSERT_TRUE(ans);
@@ -739,6 +743,7 @@ TEST(Control, RemovedWaypointsAreNoLongerGoals) {
     ASSERT_TRUE(removed);
     EXPECT_TRUE(removed->applied) << removed->text;
     EXPECT_EQ(removed->text, "removed 1 intermediate target");
+    ASSERT_TRUE(run.send(command(ControlCommand::Start)).applied);
     const SessionResult r = run.finish();
     EXPECT_EQ(r.reason, StopReason::TargetReached);
     // Up to (2, 1), never near (0, 1), then down to the goal.
@@ -755,10 +760,10 @@ TEST(Control, RemovedWaypointsAreNoLongerGoals) {
     run.post(add_named("via"));
     run.post(add_at({2, 1}));
     const std::uint64_t rm = run.post(remove_waypoint(-1));
-    ASSERT_TRUE(run.send(command(ControlCommand::Start)).applied);
     const auto removed = run.answer(rm);
     ASSERT_TRUE(removed);
     EXPECT_EQ(removed->text, "removed 2 intermediate targets");
+    ASSERT_TRUE(run.send(command(ControlCommand::Start)).applied);
     const SessionResult r = run.finish();
     EXPECT_EQ(r.reason, StopReason::TargetReached);
     EXPECT_EQ(r.waypoints_reached, 0u);

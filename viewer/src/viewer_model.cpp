@@ -353,8 +353,13 @@ json event_message(const EventData& event) {
           {"value", std::isfinite(event.value) ? json(event.value) : json(nullptr)}};
 }
 
-json answer_message(std::optional<std::int64_t> id, bool ok, std::string_view text) {
-  return {{"type", "answer"}, {"id", id ? json(*id) : json(nullptr)}, {"ok", ok}, {"text", text}};
+json answer_message(std::optional<std::int64_t> id, bool ok, std::string_view text,
+                    std::optional<std::uint64_t> tick) {
+  return {{"type", "answer"},
+          {"id", id ? json(*id) : json(nullptr)},
+          {"ok", ok},
+          {"text", text},
+          {"tick", tick ? json(*tick) : json(nullptr)}};
 }
 
 namespace {

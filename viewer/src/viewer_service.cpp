@@ -81,7 +81,8 @@ void ViewerService::apply(ViewerUpdate update) {
       if (auto it = waiting_.find(e.command_id); it != waiting_.end()) {
         server_->send(
             it->second.client,
-            answer_message(it->second.id, e.kind == EventKind::ControlApplied, e.text).dump());
+            answer_message(it->second.id, e.kind == EventKind::ControlApplied, e.text, e.tick)
+                .dump());
         waiting_.erase(it);
       }
     }

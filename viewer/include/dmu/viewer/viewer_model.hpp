@@ -80,6 +80,8 @@ struct BrowserControl {
 BrowserControl parse_control(std::string_view text, const std::string& issuer,
                              std::uint64_t command_id);
 
-json answer_message(std::optional<std::int64_t> id, bool ok, std::string_view text);
+// `tick`: the blackboard's tick at which it applied (or refused) the command.
+json answer_message(std::optional<std::int64_t> id, bool ok, std::string_view text,
+                    std::optional<std::uint64_t> tick = std::nullopt);
 
 }  // namespace dmu::viewer
