@@ -21,10 +21,6 @@ install(TARGETS dmu-viewer RUNTIME DESTINATION bin)
 # The page: three.js and uPlot from the npm registry, pinned by package-lock.json, bundled by
 # esbuild into web/ beside the executable (where dmu-viewer looks for it).
 option(DMU_BUILD_VIEWER_PAGE "Bundle the viewer's page (needs Node.js and npm)" ON)
-if(DMU_BUILD_VIEWER_PAGE AND NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/web/package-lock.json)
-  message(WARNING "viewer/web/package-lock.json is missing: building dmu-viewer without its page")
-  set(DMU_BUILD_VIEWER_PAGE OFF)
-endif()
 if(DMU_BUILD_VIEWER_PAGE)
   find_program(NPM_EXECUTABLE npm)
   if(NOT NPM_EXECUTABLE)

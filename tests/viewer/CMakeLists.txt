@@ -8,3 +8,14 @@ target_compile_definitions(dmu_viewer_tests PRIVATE BOOST_BEAST_USE_STD_STRING_V
   BOOST_ASIO_NO_DEPRECATED DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 target_include_directories(dmu_viewer_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 gtest_discover_tests(dmu_viewer_tests PROPERTIES LABELS "unit;viewer" TIMEOUT 60)
+
+# The page in Debian's chromium (playwright-core from the page's node_modules) against real
+# dmu-blackboard, dmu-agent and dmu-viewer processes. DMU_SCREENSHOT_DIR, when set in the
+# environment, receives the screenshots docs/ shows (deploy/viewer-screenshots.sh).
+if(DMU_BUILD_VIEWER_PAGE)
+  find_program(NODE_EXECUTABLE node REQUIRED)
+  add_test(NAME viewer.e2e
+    COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/e2e/viewer.test.mjs)
+  set_tests_properties(viewer.e2e PROPERTIES LABELS "integration;viewer" TIMEOUT 300
+    ENVIRONMENT "DMU_BLACKBOARD_EXE=$<TARGET_FILE:dmu-blackboard>;DMU_AGENT_EXE=$<TARGET_FILE:dmu-agent>;DMU_VIEWER_EXE=$<TARGET_FILE:dmu-viewer>;DMU_CTL_EXE=$<TARGET_FILE:dmu-ctl>;DMU_SCENARIOS_DIR=${PROJECT_SOURCE_DIR}/scenarios;DMU_NODE_MODULES=${DMU_VIEWER_NODE_MODULES}")
+endif()
