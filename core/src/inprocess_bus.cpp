@@ -113,7 +113,13 @@ bool InProcessBus::Agent::display_wanted() {
 void InProcessBus::Agent::publish_display(const AgentDisplayData& d) {
   {
     std::lock_guard lock(bus_.mutex_);
-    bus_.displays_.push_back(d);
+    const std::uint64_t version = ++bus_.display_version_;
+    auto same = std::find_if(bus_.displays_.begin(), bus_.displays_.end(),
+                             [&](const auto& e) { return e.first.agent_id == d.agent_id; });
+    if (same != bus_.displays_.end())
+      *same = {d, version};
+    else
+      bus_.displays_.emplace_back(d, version);
   }
   bus_.to_agents_cv_.notify_all();
 }
@@ -148,7 +154,7 @@ bool InProcessBus::Viewer::take(ViewerUpdate& out, Clock::time_point deadline) {
   auto news = [&] {
     return bus_.description_version_ != description_seen_ || bus_.state_version_ != state_seen_ ||
            bus_.status_version_ != status_seen_ || bus_.events_.size() > events_seen_ ||
-           bus_.displays_.size() > displays_seen_;
+           bus_.display_version_ != displays_seen_;
   };
   if (!bus_.to_agents_cv_.wait_until(lock, deadline, news)) return false;
   if (bus_.description_version_ != description_seen_) out.description = bus_.description_;
@@ -160,16 +166,9 @@ bool InProcessBus::Viewer::take(ViewerUpdate& out, Clock::time_point deadline) {
   out.events.assign(bus_.events_.begin() + static_cast<std::ptrdiff_t>(events_seen_),
                     bus_.events_.end());
   events_seen_ = bus_.events_.size();
-  for (std::size_t i = displays_seen_; i < bus_.displays_.size(); ++i) {
-    const auto& d = bus_.displays_[i];
-    auto same = std::find_if(out.displays.begin(), out.displays.end(),
-                             [&](const AgentDisplayData& o) { return o.agent_id == d.agent_id; });
-    if (same != out.displays.end())
-      *same = d;
-    else
-      out.displays.push_back(d);
-  }
-  displays_seen_ = bus_.displays_.size();
+  for (const auto& [display, version] : bus_.displays_)
+    if (version > displays_seen_) out.displays.push_back(display);
+  displays_seen_ = bus_.display_version_;
   return true;
 }
 

@@ -337,10 +337,13 @@ AgentDisplayData from_msg(const msg::AgentDisplay& m) {
   d.actor = m.actor();
   d.diagnostics.reserve(m.diagnostics().size());
   for (const auto& x : m.diagnostics()) d.diagnostics.emplace_back(x.name(), x.value());
-  d.lines.reserve(m.lines().size());
-  for (const auto& l : m.lines())
-    d.lines.push_back(
-        DisplaySegment{{l.ax(), l.ay(), l.az()}, {l.bx(), l.by(), l.bz()}, l.body_a(), l.body_b()});
+  // A display only: beyond the bound, the rest is not worth a copy.
+  const std::size_t n = std::min(m.lines().size(), kMaxDisplaySegments);
+  d.lines.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (const auto& l = m.lines()[i]; true)
+      d.lines.push_back(DisplaySegment{
+          {l.ax(), l.ay(), l.az()}, {l.bx(), l.by(), l.bz()}, l.body_a(), l.body_b()});
   return d;
 }
 

@@ -186,6 +186,20 @@ TEST_F(TrapScene, DisplaysGiveTheLinesTheCollidingBodiesTheConeWidthAndTheCollis
   EXPECT_TRUE(later["metrics"]["collision_length"].is_null());
 }
 
+TEST_F(TrapScene, AStateThatCameBeforeItsDescriptionIsShownOnceTheDescriptionIsHere) {
+  // A late viewer of a held session: the one state published arrives before the geometry.
+  ViewerModel late;
+  StateData s = state_at(-1.2, -0.9, 0);
+  s.session_id = "s1";
+  EXPECT_FALSE(late.set_state(s));
+  EXPECT_FALSE(late.state_message());
+  late.set_description(*description_);
+  const auto m = late.state_message();
+  ASSERT_TRUE(m);
+  EXPECT_EQ((*m)["session_id"], "s1");
+  EXPECT_EQ((*m)["tick"], 7);
+}
+
 TEST_F(TrapScene, ANewSessionForgetsTheOldState) {
   ASSERT_TRUE(model.set_state(state_at(0, 0, 0)));
   SessionDescription next = *description_;
@@ -285,6 +299,7 @@ TEST(BrowserControls, MalformedOnesAreRefusedWithAReason) {
        ">= 0"},
       {R"({"type":"control","id":-4,"command":"stop"})", "\"id\" must be in"},
       {R"({"type":"control","id":"x","command":"stop"})", "\"id\" must be an integer"},
+      {R"({"type":"control","id":18446744073709551615,"command":"stop"})", "\"id\" must be in"},
   };
   for (const auto& c : cases) {
     const BrowserControl b = parse_control(c.text, "v", 1);

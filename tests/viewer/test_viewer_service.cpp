@@ -3,6 +3,8 @@
 // the browser's place.
 
 #include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/time.h>
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -95,6 +97,9 @@ class ViewerService : public ::testing::Test {
     websocket::stream<tcp::socket> ws{io};
     explicit Browser(unsigned short port) {
       ws.next_layer().connect(tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
+      // A message that never comes fails the read (and the test) instead of hanging it.
+      const timeval limit{10, 0};
+      setsockopt(ws.next_layer().native_handle(), SOL_SOCKET, SO_RCVTIMEO, &limit, sizeof limit);
       ws.handshake("127.0.0.1", "/ws");
     }
     json read() {
@@ -130,6 +135,10 @@ TEST_F(ViewerService, ServesThePageTheSceneAndTheMeshes) {
   EXPECT_EQ(get("/index.html?x=1").result_int(), 200);
   EXPECT_EQ(get("/missing.js").result_int(), 404);
   EXPECT_EQ(get("/../etc/passwd").result_int(), 400);
+  EXPECT_EQ(get("//etc/passwd").result_int(), 400);  // an absolute path once the root's / is cut
+  EXPECT_EQ(get("/%2e%2e/etc/passwd").result_int(), 404);  // not decoded: no such file
+  std::filesystem::create_symlink("/etc", web_ / "out");
+  EXPECT_EQ(get("/out/passwd").result_int(), 404);  // a link out of the folder
   // The scene once the session has published it.
   http::response<http::string_body> scene;
   for (auto until = Clock::now() + 10s; Clock::now() < until;) {
@@ -203,6 +212,27 @@ TEST_F(ViewerService, ABrowserGetsTheSceneThenStatesAndItsControlsAreAnswered) {
     placed = !st["waypoints"].empty() && st["waypoints"][0]["position"][0] == 0.5;
   }
   EXPECT_TRUE(placed);
+}
+
+TEST_F(ViewerService, APageOfAnotherOriginMayNotConnect) {
+  boost::asio::io_context io;
+  websocket::stream<tcp::socket> ws{io};
+  ws.next_layer().connect(
+      tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), service_->port()));
+  ws.set_option(websocket::stream_base::decorator(
+      [](websocket::request_type& req) { req.set(http::field::origin, "http://evil.example"); }));
+  beast::error_code ec;
+  ws.handshake("127.0.0.1", "/ws", ec);
+  EXPECT_TRUE(ec);  // 403
+  // The viewer's own page (same host) may.
+  const std::string host = "127.0.0.1:" + std::to_string(service_->port());
+  websocket::stream<tcp::socket> own{io};
+  own.next_layer().connect(
+      tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), service_->port()));
+  own.set_option(websocket::stream_base::decorator(
+      [&](websocket::request_type& req) { req.set(http::field::origin, "http://" + host); }));
+  own.handshake(host, "/ws", ec);
+  EXPECT_FALSE(ec) << ec.message();
 }
 
 TEST_F(ViewerService, SeveralBrowsersWatchAtOnceAndALateOneGetsTheRecentEvents) {

@@ -83,6 +83,8 @@ void ViewerModel::set_description(SessionDescription description) {
   }
   cones_.clear();
   comfort_.clear();
+  std::optional<StateData> early = std::move(early_state_);
+  early_state_.reset();
   for (std::size_t i = 0; i < d.agents.size(); ++i) {
     try {
       if (d.agents[i].kind == "visibility") {
@@ -101,10 +103,16 @@ void ViewerModel::set_description(SessionDescription description) {
       // The agent itself reports its bad parameters; the view just goes without its cone.
     }
   }
+  if (early && early->session_id == d.session_id) set_state(std::move(*early));
 }
 
 bool ViewerModel::set_state(StateData state) {
-  if (!description_ || state.session_id != description_->session_id) return false;
+  if (!description_ || state.session_id != description_->session_id) {
+    // A late viewer may get the state before the description's geometry is complete: kept for
+    // it (a held session publishes its one state once).
+    early_state_ = std::move(state);
+    return false;
+  }
   const auto& actors = description_->model.actors;
   if (state.q.size() != actors.size()) return false;
   for (std::size_t a = 0; a < actors.size(); ++a)
@@ -280,6 +288,7 @@ std::optional<json> ViewerModel::state_message(Clock::time_point now) const {
     metrics["distance"] = *attraction_distance;
   if (cone_radius) metrics["cone_radius"] = *cone_radius;
   return json{{"type", "state"},
+              {"session_id", d.session_id},
               {"tick", s.tick},
               {"running", s.running},
               {"delta_pos", s.delta_pos},
@@ -395,10 +404,10 @@ std::int64_t integer_field(const json& m, const char* name, std::int64_t lo, std
   const json& v = field(m, name);
   if (!v.is_number_integer())
     throw std::invalid_argument(std::string("\"") + name + "\" must be an integer");
-  const auto x = v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)
-                     ? hi + 1
-                     : v.get<std::int64_t>();
-  if (x < lo || x > hi)
+  const bool above =
+      v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(hi);
+  const auto x = above ? hi : v.get<std::int64_t>();
+  if (above || x < lo || x > hi)
     throw std::invalid_argument(std::string("\"") + name + "\" must be in " + std::to_string(lo) +
                                 ".." + std::to_string(hi));
   return x;

@@ -2,8 +2,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <future>
+#include <iostream>
 #include <thread>
 
 #include "dmu/core/control_client.hpp"
@@ -18,9 +20,19 @@ std::string this_host() {
   return host;
 }
 
-HttpAnswer json_answer(int status, const json& body) {
-  return HttpAnswer{status, "application/json", body.dump()};
+// Text from the wire may be cut in the middle of a UTF-8 sequence (or be no UTF-8 at all):
+// replaced, not thrown on.
+std::string text_of(const json& j) {
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
 }
+
+HttpAnswer json_answer(int status, const json& body) {
+  return HttpAnswer{status, "application/json", text_of(body)};
+}
+
+// Controls a browser may have waiting for their answers: more are refused (a page that sends
+// without end should not fill the blackboard's control topic).
+constexpr std::size_t kMaxWaitingPerClient = 64;
 
 }  // namespace
 
@@ -28,9 +40,30 @@ ViewerService::ViewerService(ViewerBus& bus, const std::string& address, unsigne
                              std::filesystem::path web_root, ServiceOptions options)
     : bus_(bus), options_(std::move(options)), host_(this_host()) {
   WebHandlers h;
-  h.api = [this](const std::string& path) { return api(path); };
-  h.greeting = [this](std::uint64_t client) { return greeting(client); };
-  h.message = [this](std::uint64_t client, const std::string& text) { on_message(client, text); };
+  // A handler that throws would end the server's thread (and the process): each says why
+  // instead.
+  h.api = [this](const std::string& path) {
+    try {
+      return api(path);
+    } catch (const std::exception& e) {
+      return json_answer(500, {{"error", e.what()}});
+    }
+  };
+  h.greeting = [this](std::uint64_t client) {
+    try {
+      return greeting(client);
+    } catch (const std::exception& e) {
+      std::cerr << "dmu-viewer: greeting a browser: " << e.what() << std::endl;
+      return std::vector<std::string>{};
+    }
+  };
+  h.message = [this](std::uint64_t client, const std::string& text) {
+    try {
+      on_message(client, text);
+    } catch (const std::exception& e) {
+      std::cerr << "dmu-viewer: a browser's message: " << e.what() << std::endl;
+    }
+  };
   server_ = std::make_unique<WebServer>(address, port, std::move(web_root), std::move(h));
 }
 
@@ -49,8 +82,12 @@ void ViewerService::run(const std::atomic<bool>& stop) {
     // coalesces states) instead of this loop queueing work behind it.
     std::promise<void> done;
     server_->run_on_server([&] {
-      if (got) apply(std::move(update));
-      expire_answers();
+      try {
+        if (got) apply(std::move(update));
+        expire_answers();
+      } catch (const std::exception& e) {
+        std::cerr << "dmu-viewer: " << e.what() << std::endl;
+      }
       done.set_value();
     });
     done.get_future().wait();
@@ -66,10 +103,10 @@ void ViewerService::apply(ViewerUpdate update) {
   if (update.description) {
     model_.set_description(std::move(*update.description));
     events_.clear();
-    server_->broadcast(model_.scene_message().dump());
+    server_->broadcast(text_of(model_.scene_message()), /*drop_latest=*/true);
   }
   if (update.status) {
-    std::string text = status_message(*update.status).dump();
+    std::string text = text_of(status_message(*update.status));
     if (text != status_) {
       status_ = text;
       server_->broadcast(std::move(text));
@@ -79,14 +116,12 @@ void ViewerService::apply(ViewerUpdate update) {
     if (e.issuer == options_.issuer &&
         (e.kind == EventKind::ControlApplied || e.kind == EventKind::ControlRefused)) {
       if (auto it = waiting_.find(e.command_id); it != waiting_.end()) {
-        server_->send(
-            it->second.client,
-            answer_message(it->second.id, e.kind == EventKind::ControlApplied, e.text, e.tick)
-                .dump());
+        answer(it->second.client, it->second.id, e.kind == EventKind::ControlApplied, e.text,
+               e.tick);
         waiting_.erase(it);
       }
     }
-    std::string text = event_message(e).dump();
+    std::string text = text_of(event_message(e));
     events_.push_back(text);
     while (events_.size() > options_.events_kept) events_.pop_front();
     server_->broadcast(std::move(text));
@@ -94,42 +129,43 @@ void ViewerService::apply(ViewerUpdate update) {
   for (auto& d : update.displays) model_.add_display(std::move(d));
   if (update.state) model_.set_state(std::move(*update.state));
   if (update.state || !update.displays.empty())
-    if (auto m = model_.state_message()) server_->broadcast_latest(m->dump());
+    if (auto m = model_.state_message()) server_->broadcast_latest(text_of(*m));
 }
 
 std::vector<std::string> ViewerService::greeting(std::uint64_t client) const {
   std::vector<std::string> out;
-  out.push_back(
-      json{{"type", "hello"}, {"viewer", "dmu-viewer 0.1.0"}, {"host", host_}, {"client", client}}
-          .dump());
-  if (model_.has_scene()) out.push_back(model_.scene_message().dump());
+  out.push_back(text_of(
+      {{"type", "hello"}, {"viewer", "dmu-viewer 0.1.0"}, {"host", host_}, {"client", client}}));
+  if (model_.has_scene()) out.push_back(text_of(model_.scene_message()));
   if (status_) out.push_back(*status_);
   for (const auto& e : events_) out.push_back(e);
-  if (auto m = model_.state_message()) out.push_back(m->dump());
+  if (auto m = model_.state_message()) out.push_back(text_of(*m));
   return out;
+}
+
+void ViewerService::answer(std::uint64_t client, std::optional<std::int64_t> id, bool ok,
+                           std::string_view text, std::optional<std::uint64_t> tick) {
+  server_->send(client, text_of(answer_message(id, ok, text, tick)));
 }
 
 void ViewerService::on_message(std::uint64_t client, const std::string& text) {
   const std::uint64_t command_id = new_command_id();
   BrowserControl parsed = parse_control(text, options_.issuer, command_id);
-  if (!parsed.control) {
-    server_->send(client, answer_message(parsed.id, false, parsed.error).dump());
-    return;
-  }
-  if (!bus_.connected(Clock::now())) {
-    server_->send(client, answer_message(
-                              parsed.id, false,
-                              "no blackboard is listening" + (options_.blackboard_hint.empty()
-                                                                  ? std::string()
-                                                                  : " " + options_.blackboard_hint))
-                              .dump());
-    return;
-  }
+  if (!parsed.control) return answer(client, parsed.id, false, parsed.error);
+  const auto waiting = std::count_if(waiting_.begin(), waiting_.end(),
+                                     [&](const auto& w) { return w.second.client == client; });
+  if (static_cast<std::size_t>(waiting) >= kMaxWaitingPerClient)
+    return answer(client, parsed.id, false,
+                  "too many commands waiting for the blackboard's answer: wait for them");
+  if (!bus_.connected(Clock::now()))
+    return answer(
+        client, parsed.id, false,
+        "no blackboard is listening" +
+            (options_.blackboard_hint.empty() ? std::string() : " " + options_.blackboard_hint));
   try {
     bus_.send(*parsed.control);
   } catch (const std::exception& e) {
-    server_->send(client, answer_message(parsed.id, false, e.what()).dump());
-    return;
+    return answer(client, parsed.id, false, e.what());
   }
   waiting_[command_id] = Waiting{client, parsed.id, Clock::now() + options_.answer_timeout};
 }
@@ -141,8 +177,7 @@ void ViewerService::expire_answers() {
       ++it;
       continue;
     }
-    server_->send(it->second.client,
-                  answer_message(it->second.id, false, "no answer from the blackboard").dump());
+    answer(it->second.client, it->second.id, false, "no answer from the blackboard");
     it = waiting_.erase(it);
   }
 }

@@ -1,8 +1,10 @@
 // The only translation unit with Beast in it: it takes ~10 s to compile.
 #include "dmu/viewer/web_server.hpp"
 
+#include <algorithm>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
@@ -11,6 +13,7 @@
 #include <map>
 #include <optional>
 #include <thread>
+#include <utility>
 
 namespace dmu::viewer {
 
@@ -27,6 +30,8 @@ constexpr std::size_t kMaxMessage = 64 * 1024;
 // A browser that lets this many messages pile up has stopped reading: it is dropped.
 constexpr std::size_t kMaxQueued = 20000;
 constexpr auto kHttpTimeout = std::chrono::seconds(30);
+// Connections at once (HTTP and WebSocket): beyond, new ones are closed at once.
+constexpr std::size_t kMaxConnections = 256;
 
 std::string_view mime_type(const std::filesystem::path& p) {
   const auto e = p.extension().string();
@@ -44,10 +49,28 @@ std::string_view mime_type(const std::filesystem::path& p) {
 
 class WsSession;
 
+// Counts a connection while it lives (WebServer::Impl::connections).
+class ConnectionSlot {
+ public:
+  explicit ConnectionSlot(std::size_t& count) : count_(&count) { ++*count_; }
+  ConnectionSlot(ConnectionSlot&& o) noexcept : count_(std::exchange(o.count_, nullptr)) {}
+  ConnectionSlot(const ConnectionSlot&) = delete;
+  ConnectionSlot& operator=(const ConnectionSlot&) = delete;
+  ConnectionSlot& operator=(ConnectionSlot&&) = delete;
+  ~ConnectionSlot() {
+    if (count_) --*count_;
+  }
+
+ private:
+  std::size_t* count_;
+};
+
 struct WebServer::Impl {
   net::io_context io{1};
   tcp::acceptor acceptor{io};
-  std::filesystem::path root;
+  net::steady_timer retry{io};
+  std::filesystem::path root;  // canonical
+  std::size_t connections = 0;
   WebHandlers handlers;
   std::map<std::uint64_t, std::weak_ptr<WsSession>> clients;
   std::uint64_t next_client = 1;
@@ -60,8 +83,8 @@ struct WebServer::Impl {
 // most one state (the newest) waiting.
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket socket, WebServer::Impl& server, std::uint64_t id)
-      : ws_(std::move(socket)), server_(server), id_(id) {}
+  WsSession(tcp::socket socket, WebServer::Impl& server, std::uint64_t id, ConnectionSlot slot)
+      : ws_(std::move(socket)), server_(server), id_(id), slot_(std::move(slot)) {}
 
   void start(http::request<http::string_body> request) {
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
@@ -87,6 +110,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     latest_ = std::move(text);
     write_next();
   }
+
+  // What replaces everything: a state not sent yet belongs to what came before.
+  void drop_latest() { latest_.reset(); }
 
  private:
   void read() {
@@ -138,6 +164,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   websocket::stream<tcp::socket> ws_;
   WebServer::Impl& server_;
   std::uint64_t id_;
+  ConnectionSlot slot_;
   beast::flat_buffer buffer_;
   std::deque<std::shared_ptr<const std::string>> queue_;
   std::shared_ptr<const std::string> latest_;
@@ -150,7 +177,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
   HttpSession(tcp::socket socket, WebServer::Impl& server)
-      : stream_(std::move(socket)), server_(server) {}
+      : stream_(std::move(socket)), server_(server), slot_(server.connections) {}
 
   void read() {
     parser_.emplace();
@@ -167,9 +194,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void handle(http::request<http::string_body> req) {
     if (websocket::is_upgrade(req)) {
       if (req.target() != "/ws") return reply(req, 404, "text/plain", "no WebSocket here\n");
+      // Browsers let any page open a WebSocket anywhere: only the viewer's own page (or a
+      // client that is no browser, without an Origin) may steer the session.
+      if (!same_origin(req))
+        return reply(req, 403, "text/plain", "a page of another origin may not connect\n");
       stream_.expires_never();
-      auto ws =
-          std::make_shared<WsSession>(stream_.release_socket(), server_, server_.next_client++);
+      auto ws = std::make_shared<WsSession>(stream_.release_socket(), server_,
+                                            server_.next_client++, std::move(slot_));
       ws->start(std::move(req));
       return;
     }
@@ -177,7 +208,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return reply(req, 405, "text/plain", "only GET\n");
     std::string path(req.target());
     path = path.substr(0, path.find('?'));
-    if (path.find("..") != std::string::npos || path.empty() || path[0] != '/')
+    // Relative to the root with no way out: no "..", no "//" (an absolute path once the first
+    // slash is cut, which std::filesystem would take instead of the root), no backslash.
+    if (path.empty() || path[0] != '/' || path.find("..") != std::string::npos ||
+        path.find("//") != std::string::npos || path.find('\\') != std::string::npos ||
+        path.find('\0') != std::string::npos)
       return reply(req, 400, "text/plain", "bad path\n");
     if (path.starts_with("/api/")) {
       const HttpAnswer a = server_.handlers.api ? server_.handlers.api(path)
@@ -185,7 +220,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return reply(req, a.status, a.content_type, a.body);
     }
     if (path == "/") path = "/index.html";
-    const std::filesystem::path file = server_.root / path.substr(1);
+    std::error_code fs_ec;
+    const std::filesystem::path file =
+        std::filesystem::weakly_canonical(server_.root / path.substr(1), fs_ec);
+    const auto [end, rest] =
+        std::mismatch(server_.root.begin(), server_.root.end(), file.begin(), file.end());
+    if (fs_ec || end != server_.root.end())  // a link out of the root
+      return reply(req, 404, "text/plain", "not found: " + path + "\n");
     http::response<http::file_body> res{http::status::ok, req.version()};
     beast::error_code ec;
     res.body().open(file.c_str(), beast::file_mode::scan, ec);
@@ -196,6 +237,16 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     res.keep_alive(req.keep_alive());
     res.prepare_payload();
     write(std::move(res), req.method() == http::verb::head);
+  }
+
+  static bool same_origin(const http::request<http::string_body>& req) {
+    const auto origin = req.find(http::field::origin);
+    if (origin == req.end()) return true;
+    const std::string_view o = origin->value();
+    const auto host = req.find(http::field::host);
+    if (host == req.end()) return false;
+    const std::string_view h = host->value();
+    return o == "http://" + std::string(h) || o == "https://" + std::string(h);
   }
 
   void reply(const http::request<http::string_body>& req, int status, std::string_view type,
@@ -232,15 +283,26 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   beast::tcp_stream stream_;
   WebServer::Impl& server_;
+  ConnectionSlot slot_;  // moved to the WebSocket on an upgrade
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
 };
 
 void WebServer::Impl::accept() {
   acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
+    if (ec == net::error::operation_aborted) return;  // stopping
     if (ec) {
-      if (ec == net::error::operation_aborted) return;  // stopping
+      // Out of file descriptors, typically: try again a little later rather than spin.
       std::cerr << "dmu-viewer: accept: " << ec.message() << std::endl;
+      retry.expires_after(std::chrono::milliseconds(100));
+      retry.async_wait([this](beast::error_code e) {
+        if (!e) accept();
+      });
+      return;
+    }
+    if (connections >= kMaxConnections) {
+      beast::error_code ignored;
+      socket.close(ignored);
     } else {
       std::make_shared<HttpSession>(std::move(socket), *this)->read();
     }
@@ -251,7 +313,11 @@ void WebServer::Impl::accept() {
 WebServer::WebServer(const std::string& address, unsigned short port,
                      std::filesystem::path web_root, WebHandlers handlers)
     : impl_(std::make_unique<Impl>()) {
-  impl_->root = std::move(web_root);
+  std::error_code root_ec;
+  impl_->root = std::filesystem::canonical(web_root, root_ec);
+  if (root_ec)
+    throw std::runtime_error("the page's folder '" + web_root.string() +
+                             "' cannot be read: " + root_ec.message());
   impl_->handlers = std::move(handlers);
   beast::error_code ec;
   const auto ip = net::ip::make_address(address, ec);
@@ -285,11 +351,14 @@ void WebServer::run_on_server(std::function<void()> f) {
   net::post(impl_->io, std::move(f));
 }
 
-void WebServer::broadcast(std::string text) {
+void WebServer::broadcast(std::string text, bool drop_latest) {
   std::vector<std::shared_ptr<WsSession>> live;
   for (auto& [id, weak] : impl_->clients)
     if (auto s = weak.lock()) live.push_back(std::move(s));
-  for (auto& s : live) s->queue(text);
+  for (auto& s : live) {
+    if (drop_latest) s->drop_latest();
+    s->queue(text);
+  }
 }
 
 void WebServer::broadcast_latest(std::string text) {

@@ -76,6 +76,16 @@ test('the page loads and draws the scene, then the manikin finds its posture', a
     assert.ok(drawn > 0.2 * all, `only ${drawn} of ${all} sampled pixels show the scene`);
     if (SCREENSHOTS) fs.writeFileSync(path.join(SCREENSHOTS, 'viewer-trap-start.png'), PNG.sync.write(shot));
 
+    // Posed from the state (the manikin's bodies away from the origin), the visibility
+    // agent's cone from the eye to the element under the floor.
+    const held = await viewer(page, () => window.dmuViewer.state);
+    assert.equal(held.tick, 0);
+    const manikin = scene.bodies.findIndex((b) => b.actor === 'manikin');
+    assert.ok(manikin >= 0);
+    assert.ok(Math.hypot(held.poses[manikin][12] + 1.2, held.poses[manikin][13] + 0.9) < 0.5,
+              `the manikin is not at its start: ${held.poses[manikin]}`);
+    assert.equal(held.cones.length, 1);
+    assert.ok(held.cones[0].radius >= 0.02 && held.cones[0].apex[2] > 1.0, JSON.stringify(held.cones));
     await answered(page, () => page.click('#start'));
     await waitFor(page, () => window.dmuViewer.state?.tick > 20);
     if (SCREENSHOTS) fs.writeFileSync(path.join(SCREENSHOTS, 'viewer-trap-running.png'), await page.screenshot());
@@ -172,6 +182,42 @@ test('a click places an intermediate target that the blackboard then uses', asyn
     const x = rows[0].head.indexOf('manikin.x'), y = rows[0].head.indexOf('manikin.y');
     const row = rows.find((r) => r.tick === reached[0].tick);
     assert.ok(Math.hypot(Number(row.fields[x]) - spot[0], Number(row.fields[y]) - spot[1]) < 0.06);
+  } finally {
+    await session.stop();
+  }
+});
+
+test('the intersection lines the agents find are drawn and the colliding bodies named', async () => {
+  // A box that starts inside an obstacle's corner: repulsion pushes it out.
+  const session = await startSession('viewer-lines', {
+    scenario: path.join(process.env.DMU_TEST_SCENARIOS, 'box-in-obstacle.yaml'),
+    blackboardArgs: realtime(0.1),
+  });
+  try {
+    const page = await openPage(session);
+    await answered(page, () => page.click('#start'));
+    await waitFor(page, () => (window.dmuViewer.state?.lines ?? []).some(
+      (l) => l.kind === 'repulsion' && l.segments.length >= 6));
+    const state = await viewer(page, () => window.dmuViewer.state);
+    const scene = await viewer(page, () => window.dmuViewer.scene);
+    const obstacle = scene.bodies.findIndex((b) => b.name === 'obstacle');
+    const part = scene.bodies.findIndex((b) => b.actor === 'part');
+    assert.ok(state.colliding.includes(obstacle) && state.colliding.includes(part),
+              `colliding ${state.colliding}, expected ${obstacle} and ${part}`);
+    assert.ok(state.metrics.collision_length > 0);
+    // The line's own colour (0xff3030, drawn over the meshes) near its first segment's middle.
+    const seg = state.lines.find((l) => l.kind === 'repulsion').segments;
+    const mid = [0, 1, 2].map((k) => (seg[k] + seg[k + 3]) / 2);
+    const p = await page.evaluate((q) => window.dmuViewer.project(q), mid);
+    const px = pixels(PNG.sync.read(await page.screenshot()));
+    let red = false;
+    for (let dy = -3; dy <= 3 && !red; ++dy)
+      for (let dx = -3; dx <= 3 && !red; ++dx) {
+        const [r, g, b] = px.at(p.x + dx, p.y + dy);
+        red = r > 200 && g < 90 && b < 90;
+      }
+    assert.ok(red, `no line drawn around (${p.x}, ${p.y})`);
+    session.ctl('stop');
   } finally {
     await session.stop();
   }

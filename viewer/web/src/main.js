@@ -66,6 +66,8 @@ const handlers = {
   },
   scene: onScene,
   state: (msg) => {
+    // A state of another session than the scene shown would pose the wrong bodies.
+    if (hooks.scene && msg.session_id !== undefined && msg.session_id !== hooks.scene.session_id) return;
     hooks.state = msg;
     view.setState(msg);
     if (isObj(msg.metrics)) plots.push(msg.tick, msg.metrics);

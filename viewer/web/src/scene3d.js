@@ -225,10 +225,14 @@ export class Scene3D {
   setMarks(scene) {
     for (const c of [...this.markGroup.children]) {
       this.markGroup.remove(c);
-      c.geometry?.dispose();
+      if (c.geometry !== this.markDot) c.geometry?.dispose();
+      if (c.material !== this.markRed) c.material?.dispose();
     }
-    const dot = new THREE.SphereGeometry(1, 16, 12);
-    const red = new THREE.MeshBasicMaterial({ color: 0xff3b3b, depthTest: false, transparent: true });
+    // Shared by every target mark, made once (a reconnect resends the scene).
+    this.markDot ??= new THREE.SphereGeometry(1, 16, 12);
+    this.markRed ??= new THREE.MeshBasicMaterial({ color: 0xff3b3b, depthTest: false, transparent: true });
+    const dot = this.markDot;
+    const red = this.markRed;
     this.targets = new Map();
     for (const t of Array.isArray(scene.targets) ? scene.targets : []) {
       const p = vec3(t?.position);
@@ -336,9 +340,12 @@ export class Scene3D {
                                   -((clientY - rect.top) / rect.height) * 2 + 1);
     this.camera.updateMatrixWorld();
     this.raycaster.setFromCamera(ndc, this.camera);
+    // Where one could stand: the nearest upward-facing surface (a floor, a table top), not a
+    // wall the ray grazes first; or the plane z = 0, whichever is nearer.
     const hits = this.statics.mesh ? this.raycaster.intersectObject(this.statics.mesh, false) : [];
-    let best = hits.length ? hits[0].point.clone() : null;
-    let bestDist = hits.length ? hits[0].distance : Infinity;
+    const up = hits.find((h) => h.face && h.face.normal.z > 0.7);
+    let best = up ? up.point.clone() : null;
+    let bestDist = up ? up.distance : Infinity;
     const onPlane = this.raycaster.ray.intersectPlane(new THREE.Plane(new THREE.Vector3(0, 0, 1), 0),
                                                       new THREE.Vector3());
     if (onPlane) {

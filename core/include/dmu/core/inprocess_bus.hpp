@@ -68,8 +68,8 @@ class InProcessBus {
 
    private:
     InProcessBus& bus_;
-    std::uint64_t description_seen_ = 0, state_seen_ = 0, status_seen_ = 0;
-    std::size_t events_seen_ = 0, displays_seen_ = 0;
+    std::uint64_t description_seen_ = 0, state_seen_ = 0, status_seen_ = 0, displays_seen_ = 0;
+    std::size_t events_seen_ = 0;
   };
 
   // What a transport's liveliness tracking would report, and what a controller would send.
@@ -88,7 +88,9 @@ class InProcessBus {
   std::optional<SessionStatusData> status_;
   // Versions of what was published, for viewers to tell what is new.
   std::uint64_t description_version_ = 0, state_version_ = 0, status_version_ = 0;
-  std::vector<AgentDisplayData> displays_;
+  // The latest display per agent, with the display_version_ it was published at.
+  std::vector<std::pair<AgentDisplayData, std::uint64_t>> displays_;
+  std::uint64_t display_version_ = 0;
   int viewers_ = 0;
 };
 

@@ -28,7 +28,8 @@ class ViewerModel {
   bool has_scene() const { return description_.has_value(); }
   std::string session_id() const { return description_ ? description_->session_id : ""; }
 
-  // Ignored (false) when of another session than the description's, or before one.
+  // Ignored (false) when of another session than the description's, or before one (then kept
+  // for the description of its session, should it come next).
   bool set_state(StateData state);
   // Untrusted: kept only when of this session and from one of its agents; non-finite
   // diagnostics and segments are dropped, body indices out of range become -1.
@@ -59,6 +60,7 @@ class ViewerModel {
   std::vector<Cone> cones_;
   std::vector<Comfort> comfort_;
   std::optional<StateData> state_;
+  std::optional<StateData> early_state_;  // of a session whose description is not here yet
   struct Shown {
     AgentDisplayData display;
     Clock::time_point received;

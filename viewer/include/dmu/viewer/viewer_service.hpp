@@ -41,6 +41,8 @@ class ViewerService {
   void apply(ViewerUpdate update);
   std::vector<std::string> greeting(std::uint64_t client) const;
   void on_message(std::uint64_t client, const std::string& text);
+  void answer(std::uint64_t client, std::optional<std::int64_t> id, bool ok, std::string_view text,
+              std::optional<std::uint64_t> tick = std::nullopt);
   HttpAnswer api(const std::string& path) const;
   void expire_answers();
 

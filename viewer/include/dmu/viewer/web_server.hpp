@@ -43,8 +43,9 @@ class WebServer {
   void run_on_server(std::function<void()> f);
 
   // On the server's thread only (in a handler or run_on_server):
-  // to every browser, in order, never dropped;
-  void broadcast(std::string text);
+  // to every browser, in order, never dropped (drop_latest: and a state not sent yet is
+  // dropped, as `text` replaces what it was about: a new scene);
+  void broadcast(std::string text, bool drop_latest = false);
   // to every browser, replacing a state it has not been sent yet: a slow browser gets the
   // newest, not a backlog;
   void broadcast_latest(std::string text);
