@@ -18,6 +18,9 @@ foreach(name IN LISTS builtin_files)
 endforeach()
 configure_file(src/builtin_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp @ONLY)
 
+# The session journal (journal.cpp): SQLite in WAL mode.
+find_package(SQLite3 REQUIRED)
+
 add_library(dmu_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp
   src/model.cpp
@@ -37,8 +40,9 @@ add_library(dmu_core STATIC
   src/visibility.cpp
   src/ik.cpp
   src/operator.cpp
-  src/operator_input.cpp)
+  src/operator_input.cpp
+  src/journal.cpp)
 add_library(dmu::core ALIAS dmu_core)
 target_include_directories(dmu_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dmu_core PUBLIC yaml-cpp Eigen3::Eigen fcl Threads::Threads
-  PRIVATE assimp::assimp urdfdom::urdfdom_model dmu::warnings)
+  PRIVATE assimp::assimp urdfdom::urdfdom_model SQLite::SQLite3 dmu::warnings)

@@ -14,6 +14,7 @@ packages=(
   libassimp-dev                                             # mesh files
   liburdfdom-dev                                            # kinematic trees (URDF)
   libcli11-dev                                              # command lines
+  libsqlite3-dev                                            # the session journal (SQLite, WAL)
   libspnav-dev                                              # SpaceMouse (spacenavd client)
   libboost-dev nlohmann-json3-dev                           # viewer: HTTP/WebSocket (Beast), JSON
   libgtest-dev                                              # tests
