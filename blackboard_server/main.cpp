@@ -6,11 +6,13 @@
 #include <chrono>
 #include <csignal>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
 #include <random>
 
+#include "dmu/core/journal.hpp"
 #include "dmu/core/ompl_import.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/session.hpp"
@@ -64,6 +66,8 @@ int main(int argc, char** argv) {
   double tick_period = 0.0;
   std::string builtin;
   bool hold = false;
+  bool no_journal = false;
+  std::string resume;
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
   app.add_option("--builtin", builtin,
                  "run a built-in scenario: trap-visibility (the default) or planar-mobile");
@@ -90,18 +94,63 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1e-4, 60.0));
   app.add_option("--progress", progress, "seconds between progress lines")
       ->check(CLI::Range(0.01, 3600.0));
+  app.add_flag("--no-journal", no_journal,
+               "do not journal the session (results/.../journal.db: every tick, contribution, "
+               "command and event, in SQLite; what --resume goes on from)");
+  app.add_option("--resume", resume,
+                 "go on with the session of this journal (a blackboard that was killed) from its "
+                 "last committed tick: the scenario, session id and options are the journal's; "
+                 "the agents rejoin by themselves")
+      ->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
+  if (!resume.empty() &&
+      (!scenario_file.empty() || !builtin.empty() || !from_ompl.empty() || !session_id.empty() ||
+       !mode.empty() || tick_period > 0 || hold || no_journal)) {
+    std::cerr << "dmu-blackboard: --resume takes the scenario, session id, mode, tick period and "
+                 "--hold from the journal: give none of them (nor --no-journal) with it\n";
+    return 1;
+  }
 
   dmu::Scenario scenario;
+  std::string text;                      // the scenario as read, for the journal
+  std::filesystem::path base_dir = ".";  // what its file names are relative to
+  try {
+    if (!resume.empty()) {
+      const dmu::JournalReader journal(resume);
+      const dmu::JournalSession& js = journal.session();
+      if (journal.end())
+        throw dmu::JournalError("the session of " + resume + " has ended (" +
+                                journal.end()->result + "): nothing to resume");
+      constexpr std::string_view kBuiltin = "<built-in ";
+      if (js.scenario_source.starts_with(kBuiltin) && js.scenario_source.ends_with(">"))
+        scenario = dmu::builtin_scenario(
+            std::string_view(js.scenario_source)
+                .substr(kBuiltin.size(), js.scenario_source.size() - kBuiltin.size() - 1));
+      else
+        scenario = dmu::parse_scenario(js.scenario_text, js.scenario_source, js.scenario_base_dir);
+      text = js.scenario_text;
+      base_dir = js.scenario_base_dir;
+      session_id = js.session_id;
+      scenario.mode = js.mode;
+      scenario.timing.tick_period = js.tick_period;
+      hold = js.hold_for_start;
+      if (results.empty()) results = std::filesystem::path(resume).parent_path().string();
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "dmu-blackboard: --resume: " << e.what() << "\n";
+    return 1;
+  }
   try {
     if (int(!from_ompl.empty()) + int(!scenario_file.empty()) + int(!builtin.empty()) > 1) {
       std::cerr << "dmu-blackboard: give one of a scenario file, --from-ompl or --builtin\n";
       return 1;
     }
-    std::string text;
-    if (!from_ompl.empty()) {
+    if (!resume.empty()) {
+      // The journal's scenario, read above.
+    } else if (!from_ompl.empty()) {
       text = dmu::scenario_from_ompl_cfg(from_ompl);
       scenario = dmu::parse_scenario(text, from_ompl);
+      base_dir = std::filesystem::current_path();
     } else if (scenario_file.empty()) {
       if (builtin.empty()) builtin = dmu::kDefaultScenario;
       scenario = dmu::builtin_scenario(builtin);
@@ -110,6 +159,7 @@ int main(int argc, char** argv) {
       std::ifstream in(scenario_file);
       text.assign(std::istreambuf_iterator<char>(in), {});
       scenario = dmu::load_scenario(scenario_file);
+      base_dir = std::filesystem::absolute(scenario_file).parent_path();
     }
     if (print_scenario) {
       std::cout << text;
@@ -146,6 +196,13 @@ int main(int argc, char** argv) {
     so.log = quiet ? nullptr : &std::cout;
     so.progress_interval = progress;
     so.hold_for_start = hold;
+    if (!no_journal) {
+      so.journal = resume.empty() ? std::filesystem::path(results) / "journal.db"
+                                  : std::filesystem::path(resume);
+      so.resume = !resume.empty();
+      so.scenario_text = text;
+      so.scenario_base_dir = base_dir.string();
+    }
     dmu::Session session(scenario, bus, so);
     const dmu::SessionResult result = session.run(g_stop);
     dmu::print_summary(std::cout, scenario, result, session_id, results);

@@ -19,6 +19,7 @@ add_executable(dmu_unit_tests
   unit/test_bottle.cpp
   unit/test_visibility.cpp
   unit/test_display.cpp
+  unit/test_agent_runtime.cpp
   unit/test_journal.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
@@ -43,3 +44,4 @@ add_dependencies(dmu_integration_tests dmu-blackboard dmu-agent dmu-ctl)
 gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT 180)
 add_subdirectory(operator)
 add_subdirectory(viewer)
+add_subdirectory(faults)

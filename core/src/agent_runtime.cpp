@@ -55,6 +55,8 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
   auto waiting_since = Clock::now();
   auto bound_seen = Clock::now();  // the last state of the session the agent is bound to
   auto next_display = Clock::now();
+  std::optional<Contribution> answered;  // the last answer, and the configuration it was for
+  Configuration answered_q;
   // After this long without a state of its running session, the agent follows a new one (a
   // restarted blackboard); before, a foreign session is ignored.
   constexpr auto kSessionSilence = std::chrono::seconds(10);
@@ -132,6 +134,7 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
         continue;
       }
       bound.reset();
+      answered.reset();
       last.reset();
       if (auto rc = bind(std::move(*d))) {
         code = *rc;
@@ -149,6 +152,13 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
       continue;
     }
     if (std::find(st.due.begin(), st.due.end(), bound->index) == st.due.end()) continue;
+    if (answered && answered->session_id == st.session_id && answered->tick == st.tick &&
+        answered_q == st.q) {
+      // A resumed blackboard asks for its last journaled tick again: the same answer, not a
+      // second computation (agents that adapt as they go, like ε_c, would answer differently).
+      bus.publish(*answered);
+      continue;
+    }
     Contribution c;
     c.agent_id = options.id;
     c.session_id = st.session_id;
@@ -156,6 +166,8 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
     c.actor = bound->description.agents[bound->index].actor;
     bound->algorithm->compute(st, c);
     bus.publish(c);
+    answered = c;
+    answered_q = st.q;
     ++local.contributions;
     if (auto message = bound->algorithm->status_message(); message != status.message) {
       status.message = std::move(message);

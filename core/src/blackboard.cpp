@@ -431,6 +431,20 @@ void Blackboard::set_origin(std::size_t agent, std::string origin) {
   origin_[agent] = std::move(origin);
 }
 
+void Blackboard::restore(std::uint64_t tick, Configuration q, std::vector<Waypoint> waypoints) {
+  set_configuration(std::move(q));
+  for (const auto& w : waypoints)
+    if (!model_.actor_index(w.actor))
+      throw std::invalid_argument("intermediate target of unknown actor '" + w.actor + "'");
+  if (waypoints.size() > params_.limits.max_waypoints)
+    throw std::invalid_argument("more intermediate targets than the database holds");
+  waypoints_ = std::move(waypoints);
+  tick_ = tick;
+  std::fill(answered_.begin(), answered_.end(), false);
+  for (auto& p : pending_waypoints_) p.clear();
+  for (auto& p : pending_dropped_) p.clear();
+}
+
 void Blackboard::set_configuration(Configuration q) {
   if (q.size() != q_.size()) throw std::invalid_argument("configuration has the wrong shape");
   for (std::size_t a = 0; a < q.size(); ++a) {

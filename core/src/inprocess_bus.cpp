@@ -99,7 +99,8 @@ std::optional<StateData> InProcessBus::Agent::next_state(const std::optional<Sta
   auto newer = [&] {
     const auto& s = bus_.state_;
     return s && (!after || s->session_id != after->session_id || s->tick > after->tick ||
-                 s->running != after->running || (s->tick == after->tick && s->due != after->due));
+                 s->running != after->running || s->incarnation != after->incarnation ||
+                 (s->tick == after->tick && s->due != after->due));
   };
   if (!bus_.to_agents_cv_.wait_until(lock, deadline, newer)) return std::nullopt;
   return bus_.state_;

@@ -7,8 +7,10 @@
 #include <fstream>
 #include <iomanip>
 #include <numbers>
+#include <random>
 #include <sstream>
 
+#include "dmu/core/journal.hpp"
 #include "dmu/core/report.hpp"
 #include "dmu/core/scene_collision.hpp"
 
@@ -220,6 +222,19 @@ struct Session::Impl {
   bool progress_reset = false;   // a control moved the mobile: the stall window starts over
   Clock::time_point last_status{};
   std::string result_text;
+  // Stall tracking, journaled with every tick (a resumed session goes on with it).
+  std::optional<double> best;
+  std::uint64_t best_tick = 0;
+  std::uint64_t unchanged_since = 0;
+  std::optional<Journal> journal;
+  // This process's: a resumed session republishes its last journaled tick, which agents take
+  // as new only from another incarnation.
+  const std::uint64_t incarnation = [] {
+    std::random_device rd;
+    const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+    return v ? v : 1;
+  }();
+  bool resumed = false;
 
   explicit Impl(Session& session) : s(session), bb(session.blackboard_) {
     for (const auto& a : bb.agents())
@@ -238,6 +253,7 @@ struct Session::Impl {
       e.command_id = answers->command_id;
     }
     s.bus_.publish_event(e);
+    if (journal) journal->record_event(e);
     if (events.is_open()) {
       events << e.tick << '\t' << to_string(kind) << '\t' << printable(agent) << '\t'
              << printable(text);
@@ -314,6 +330,7 @@ struct Session::Impl {
     if (auto* c = std::get_if<Contribution>(&input)) {
       const auto r = bb.submit(*c);
       if (r.accepted()) {
+        if (journal) journal->record_contribution(*c);
         if (visibility)
           for (const auto& [name, value] : c->diagnostics)
             if (name == "cone_radius") cone_radius = value;
@@ -395,6 +412,8 @@ struct Session::Impl {
         answer.issuer = printable(ctl->issuer, bb.limits().max_name_length);
         log("  tick " + std::to_string(bb.tick()) + ": refused a control message: " + why);
         event(EventKind::ControlRefused, "", "malformed control message: " + why, 0.0, &answer);
+        if (journal)
+          journal->record_control(answer, bb.tick(), false, "malformed control message: " + why);
         return;
       }
       if (ctl->command == ControlCommand::Stop) {
@@ -402,6 +421,8 @@ struct Session::Impl {
         ++result.controls_applied;
         log("  tick " + std::to_string(bb.tick()) + ": stop requested by " + ctl->issuer);
         event(EventKind::ControlApplied, "", "stop requested by " + ctl->issuer, 0.0, ctl);
+        if (journal)
+          journal->record_control(*ctl, bb.tick(), true, "stop requested by " + ctl->issuer);
       } else if (ctl->command == ControlCommand::Start && phase != SessionPhase::Running) {
         // Nothing ticks yet, so there is no next tick to wait for.
         if (phase == SessionPhase::WaitingForStart || s.options_.hold_for_start) {
@@ -409,9 +430,13 @@ struct Session::Impl {
           ++result.controls_applied;
           log("  start requested by " + ctl->issuer);
           event(EventKind::ControlApplied, "", "start requested by " + ctl->issuer, 0.0, ctl);
+          if (journal)
+            journal->record_control(*ctl, bb.tick(), true, "start requested by " + ctl->issuer);
         } else {
           ++result.controls_refused;
           event(EventKind::ControlRefused, "", "the session is not held for a start", 0.0, ctl);
+          if (journal)
+            journal->record_control(*ctl, bb.tick(), false, "the session is not held for a start");
         }
       } else {
         pending_controls.push_back(*ctl);  // applied at the next tick
@@ -597,11 +622,13 @@ struct Session::Impl {
         ++result.controls_applied;
         log("  tick " + std::to_string(bb.tick()) + ": " + done + " (by " + c.issuer + ")");
         answers.emplace_back(true, done);
+        if (journal) journal->record_control(c, bb.tick(), true, done);
       } catch (const std::invalid_argument& e) {
         ++result.controls_refused;
         log("  tick " + std::to_string(bb.tick()) + ": refused " +
             std::string(to_string(c.command)) + " from " + c.issuer + ": " + e.what());
         answers.emplace_back(false, e.what());
+        if (journal) journal->record_control(c, bb.tick(), false, e.what());
       }
     }
     publish_status(true);
@@ -644,7 +671,86 @@ struct Session::Impl {
     st.waypoints = bb.waypoints();
     st.moves = result.moves;
     st.resets = result.resets;
+    st.incarnation = incarnation;
     return st;
+  }
+
+  SessionLoopState loop_state() const {
+    return SessionLoopState{best,
+                            best_tick,
+                            unchanged_since,
+                            result.path_collision_ticks,
+                            result.first_path_collision,
+                            result.aspect_held_ticks,
+                            result.waypoints_reached,
+                            result.controls_applied,
+                            result.controls_refused,
+                            cone_radius};
+  }
+
+  // A new journal, or (resume) the database, the loop's state and the results files of the
+  // journal's last committed tick, and the journal reopened to go on after it.
+  void open_journal() {
+    const auto& file = s.options_.journal;
+    if (!s.options_.resume) {
+      JournalSession js = journal_session(s.scenario_, s.options_.session_id);
+      js.scenario_text = s.options_.scenario_text;
+      if (!s.options_.scenario_source.empty()) js.scenario_source = s.options_.scenario_source;
+      js.scenario_base_dir = s.options_.scenario_base_dir;
+      js.hold_for_start = s.options_.hold_for_start;
+      journal.emplace(Journal::create(file, js));
+      return;
+    }
+    {
+      const JournalReader reader(file, s.options_.session_id);
+      const auto last = reader.last_tick();
+      if (!last)
+        throw JournalError("the journal " + file.string() +
+                           " holds no tick yet: start the session afresh instead of resuming it");
+      const JournalTick t = *reader.state_at(*last);
+      bb.restore(t.tick, t.q, t.waypoints);
+      bb.set_deltas(t.delta_pos, t.delta_or);
+      for (const auto& a : t.agents) {
+        bb.set_rate(a.id, a.rate);
+        bb.set_paused(a.id, a.paused);
+        if (const auto i = bb.agent_index(a.id)) reports[*i].rate = a.rate;
+      }
+      row_contributors.clear();
+      for (const auto& id : t.contributors)
+        if (const auto i = bb.agent_index(id)) row_contributors.push_back(*i);
+      result.moves = t.moves;
+      result.resets = t.resets;
+      result.ticks = t.tick;
+      best = t.loop.best;
+      best_tick = t.loop.best_tick;
+      unchanged_since = t.loop.unchanged_since;
+      result.path_collision_ticks = t.loop.path_collision_ticks;
+      result.first_path_collision = t.loop.first_path_collision;
+      result.aspect_held_ticks = t.loop.aspect_held_ticks;
+      result.waypoints_reached = t.loop.waypoints_reached;
+      result.controls_applied = t.loop.controls_applied;
+      result.controls_refused = t.loop.controls_refused;
+      cone_radius = t.loop.cone_radius;
+      // The results files start over from the journal: its trajectory up to the last tick
+      // (whose row is not written again), its events.
+      if (trajectory.is_open()) {
+        trajectory.close();
+        trajectory.open(s.options_.results_dir / "trajectory.csv",
+                        std::ios::binary | std::ios::trunc);
+        reader.export_trajectory(trajectory);
+      }
+      if (events.is_open())
+        for (const auto& e : reader.events(0, t.tick)) {
+          events << e.tick << '\t' << to_string(e.kind) << '\t' << printable(e.agent_id) << '\t'
+                 << printable(e.text);
+          if (!e.issuer.empty()) events << '\t' << printable(e.issuer) << '#' << e.command_id;
+          events << '\n';
+        }
+      log("resuming session " + s.options_.session_id + " at tick " + std::to_string(t.tick) +
+          " from " + file.string());
+    }
+    journal.emplace(Journal::resume(file, s.options_.session_id));
+    resumed = true;
   }
 
   bool all_alive() const {
@@ -677,6 +783,7 @@ struct Session::Impl {
     const Scenario& sc = s.scenario_;
     const auto started = Clock::now();
     open_results();
+    if (!s.options_.journal.empty()) open_journal();
 
     const SessionDescription d = describe(sc, s.options_.session_id);
     s.bus_.publish_description(d);
@@ -700,7 +807,7 @@ struct Session::Impl {
       }
       if (!any_alive() && !stop.load() && !stop_now) return finish(StopReason::NoAgents, started);
     }
-    if (s.options_.hold_for_start && !start_requested) {
+    if (s.options_.hold_for_start && !start_requested && !resumed) {
       phase = SessionPhase::WaitingForStart;
       publish_status(true);
       // Held, the session is set up: controls apply at once, and the state of tick 0, with
@@ -708,6 +815,7 @@ struct Session::Impl {
       auto publish_held = [&] {
         StateData held = state(true);
         held.due.clear();
+        if (journal) journal->commit_tick(held, bb.agents(), {}, loop_state());
         s.bus_.publish_state(held);
       };
       publish_held();
@@ -723,11 +831,12 @@ struct Session::Impl {
     }
     phase = SessionPhase::Running;
     publish_status(true);
-    event(EventKind::SessionStarted, "", "scenario " + sc.name);
+    event(
+        EventKind::SessionStarted, "",
+        "scenario " + sc.name +
+            (resumed ? " resumed at tick " + std::to_string(bb.tick()) + " from its journal" : ""));
     log("session started");
 
-    std::optional<double> best;
-    std::uint64_t best_tick = 0;
     // While an intermediate target is active, progress is the way to it: a detour the operator
     // asked for is not a stall.
     const std::string main_actor = sc.goal         ? sc.goal->actor
@@ -782,10 +891,14 @@ struct Session::Impl {
       if (dist > sc.goal->tolerance) return false;
       return !goal_collision || !goal_collision->evaluate(bb.configuration()).colliding();
     };
-    // Row 0 goes out with state 0, after the controls that came before the first tick.
-    row_contributors.clear();
-    row_pending = true;
-    if (auto dist = distance()) {
+    // Row 0 goes out with state 0, after the controls that came before the first tick. A
+    // resumed session's rows up to its last tick are in the trajectory already (from the
+    // journal), its progress is the journal's.
+    if (!resumed) {
+      row_contributors.clear();
+      row_pending = true;
+    }
+    if (auto dist = resumed ? std::nullopt : distance()) {
       std::optional<double> path_length;
       if (sc.collision_free_path && goal_collision)
         path_length = goal_collision->evaluate(bb.configuration()).length;
@@ -793,14 +906,14 @@ struct Session::Impl {
       progress(*dist);
       if (reached(*dist)) return finish(StopReason::TargetReached, started);
     }
-    if (visibility && visible()) return finish(StopReason::TargetReached, started);
+    if (visibility && !resumed && visible()) return finish(StopReason::TargetReached, started);
 
     const auto period = to_duration(sc.timing.tick_period);
     first_tick = Clock::now();
     auto tick_start = Clock::now();
     auto last_progress = Clock::now();
     Configuration previous = bb.configuration();
-    std::uint64_t unchanged_since = bb.tick();
+    if (!resumed) unchanged_since = bb.tick();
     while (true) {
       if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
       if (sc.mode == Mode::Lockstep && !any_alive()) {
@@ -834,6 +947,9 @@ struct Session::Impl {
         progress_reset = false;
       }
       const StateData& st = state(true);
+      // Journaled before it is published: an agent never answers a state a resume would not
+      // know.
+      if (journal) journal->commit_tick(st, bb.agents(), row_contributors, loop_state());
       state_published = Clock::now();
       s.bus_.publish_state(st);
       if (row_pending) {
@@ -1036,11 +1152,13 @@ struct Session::Impl {
       default:
         break;
     }
+    if (journal) journal->commit_tick(state(false), bb.agents(), row_contributors, loop_state());
     s.bus_.publish_state(state(false));
     event(EventKind::SessionStopped, "", std::string(to_string(reason)));
     phase = SessionPhase::Stopped;
     result_text = std::string(to_string(reason));
     publish_status(true);
+    if (journal) journal->end_session(to_string(reason), exit_code(s.scenario_, result));
     trajectory.flush();
     events.flush();
     if (!s.options_.results_dir.empty()) {

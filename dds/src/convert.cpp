@@ -250,6 +250,7 @@ void fill_msg(const StateData& s, msg::SceneState& m) {
   fill_waypoints(s.waypoints, m.waypoints());
   m.moves(s.moves);
   m.resets(s.resets);
+  m.incarnation(s.incarnation);
 }
 
 StateData from_msg(const msg::SceneState& m) {
@@ -265,6 +266,7 @@ StateData from_msg(const msg::SceneState& m) {
   s.waypoints = waypoints_from(m.waypoints());
   s.moves = m.moves();
   s.resets = m.resets();
+  s.incarnation = m.incarnation();
   return s;
 }
 

@@ -660,7 +660,8 @@ std::optional<StateData> DdsAgentBus::next_state(const std::optional<StateData>&
     // A session stopped between two ticks publishes its last tick again, with running false;
     // a held session publishes tick 0 with nobody due, then again with the agents due.
     return s && (!after || s->session_id != after->session_id || s->tick > after->tick ||
-                 s->running != after->running || (s->tick == after->tick && s->due != after->due));
+                 s->running != after->running || s->incarnation != after->incarnation ||
+                 (s->tick == after->tick && s->due != after->due));
   };
   if (!impl_->cv.wait_until(lock, deadline, newer)) return std::nullopt;
   return impl_->state;

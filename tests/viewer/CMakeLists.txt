@@ -16,6 +16,8 @@ if(DMU_BUILD_VIEWER_PAGE)
   find_program(NODE_EXECUTABLE node REQUIRED)
   add_test(NAME viewer.e2e
     COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/e2e/viewer.test.mjs)
-  set_tests_properties(viewer.e2e PROPERTIES LABELS "integration;viewer" TIMEOUT 300
+  # RUN_SERIAL: chromium drawing in software takes both cores of a CI machine, and the
+  # realtime tests beside it would miss their ticks.
+  set_tests_properties(viewer.e2e PROPERTIES LABELS "integration;viewer" TIMEOUT 300 RUN_SERIAL TRUE
     ENVIRONMENT "DMU_BLACKBOARD_EXE=$<TARGET_FILE:dmu-blackboard>;DMU_AGENT_EXE=$<TARGET_FILE:dmu-agent>;DMU_VIEWER_EXE=$<TARGET_FILE:dmu-viewer>;DMU_CTL_EXE=$<TARGET_FILE:dmu-ctl>;DMU_SCENARIOS_DIR=${PROJECT_SOURCE_DIR}/scenarios;DMU_TEST_SCENARIOS=${PROJECT_SOURCE_DIR}/tests/scenarios;DMU_NODE_MODULES=${DMU_VIEWER_NODE_MODULES}")
 endif()

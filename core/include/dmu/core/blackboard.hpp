@@ -149,6 +149,11 @@ class Blackboard {
   const std::string& origin(std::size_t agent) const { return origin_[agent]; }
   // Replaces the configuration (operator "move the mobile", resume); clamps to limits.
   void set_configuration(Configuration q);
+  // A resumed session (dmu-blackboard --resume): the database as journaled at `tick` — the
+  // configuration (clamped), the intermediate targets exactly as they were (armed or not).
+  // Nothing pending carries over. Throws std::invalid_argument for a configuration of another
+  // shape or a waypoint of an unknown actor.
+  void restore(std::uint64_t tick, Configuration q, std::vector<Waypoint> waypoints);
 
   // Intermediate targets. add_waypoint throws std::invalid_argument for an unknown actor, one
   // without x and y, a non-finite position, a tolerance that is not > 0, or a full list; it

@@ -32,8 +32,8 @@ class AgentBus {
   virtual std::optional<SessionDescription> description(Clock::time_point deadline) = 0;
   // The latest state newer than `after` (any state when `after` is empty, or a state of
   // another session): a later tick, or the same tick with `running` or `due` changed (a
-  // session stopped between ticks; a held session's tick 0 when it starts). Waits until
-  // `deadline`.
+  // session stopped between ticks; a held session's tick 0 when it starts), or any tick of
+  // another incarnation (a resumed blackboard). Waits until `deadline`.
   virtual std::optional<StateData> next_state(const std::optional<StateData>& after,
                                               Clock::time_point deadline) = 0;
   // Whether a viewer listens to this agent's display (dmu/agent_display); only then does the

@@ -43,6 +43,9 @@ struct StateData {
   // ik agent's aspect) start over when these change.
   std::uint64_t moves = 0;   // MoveActor and Reset commands applied so far
   std::uint64_t resets = 0;  // Reset commands applied so far
+  // The blackboard process that published it (random, never 0): a resumed blackboard
+  // publishes its last journaled tick again, and agents take it as new.
+  std::uint64_t incarnation = 0;
 };
 
 enum class AgentHealth : std::uint8_t { Starting, Working, Leaving, Failed };

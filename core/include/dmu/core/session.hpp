@@ -27,6 +27,16 @@ struct SessionOptions {
   double progress_interval = 1.0;     // seconds between progress lines
   bool hold_for_start = false;        // tick only after a Start control (dmu-ctl start)
   double status_interval = 0.25;      // seconds between session-status publications
+  // The session journal (core/journal.hpp), written tick by tick; empty: none. With `resume`,
+  // the journal of this session (same id), interrupted: the session goes on from its last
+  // committed tick, as the uninterrupted one would have.
+  std::filesystem::path journal;
+  bool resume = false;
+  // What the journal keeps to rebuild the scenario for a resume: the YAML text as read, the
+  // file it came from, and the folder its paths are relative to.
+  std::string scenario_text;
+  std::string scenario_source;
+  std::string scenario_base_dir;
 };
 
 struct AgentReport {

@@ -1,0 +1,162 @@
+// Fault injection (label `faults`): the blackboard SIGKILLed mid-run and resumed from its
+// journal, with the agents left running. In lockstep the resumed session must end with the
+// trajectory of an uninterrupted one, byte for byte, and the journal must hold every tick once.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dmu/core/journal.hpp"
+#include "process_test.hpp"
+
+namespace dmu {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using test::Process;
+using test::read_file;
+using Clock = std::chrono::steady_clock;
+
+class BlackboardResume : public test::ProcessTest {
+ protected:
+  std::vector<std::string> env() const { return {"DMU_DOMAIN=" + std::to_string(domain_)}; }
+
+  std::unique_ptr<Process> blackboard(std::vector<std::string> args, const std::string& log) {
+    args.insert(args.begin(), DMU_BLACKBOARD_EXE);
+    return std::make_unique<Process>(args, dir_ / log, env());
+  }
+  std::vector<std::unique_ptr<Process>> agents(
+      const std::vector<std::pair<std::string, std::string>>& kinds_ids,
+      const std::string& prefix) {
+    std::vector<std::unique_ptr<Process>> out;
+    for (const auto& [kind, id] : kinds_ids)
+      out.push_back(std::make_unique<Process>(
+          std::vector<std::string>{DMU_AGENT_EXE, kind, "--id", id, "--quiet"},
+          dir_ / (prefix + "-" + id + ".log"), env()));
+    return out;
+  }
+
+  // The last committed tick of a journal being written; nullopt before there is one.
+  static std::optional<std::uint64_t> journaled(const fs::path& file) {
+    try {
+      return JournalReader(file).last_tick();
+    } catch (const JournalError&) {
+      return std::nullopt;  // not created yet
+    }
+  }
+
+  // Runs `scenario` uninterrupted, then again with the blackboard SIGKILLed once its journal
+  // holds `kill_after` ticks and resumed; returns both trajectories and the resumed journal.
+  struct Runs {
+    std::string uninterrupted, resumed;
+    fs::path journal;
+    std::uint64_t killed_at = 0;
+  };
+  Runs run_twice(const std::vector<std::string>& scenario,
+                 const std::vector<std::pair<std::string, std::string>>& kinds_ids,
+                 std::uint64_t kill_after) {
+    Runs runs;
+    {
+      auto args = scenario;
+      for (std::string a : {"--quiet", "--session-id", "clean", "--results"}) args.push_back(a);
+      args.push_back((dir_ / "clean").string());
+      auto bb = blackboard(args, "clean.log");
+      auto procs = agents(kinds_ids, "clean");
+      const auto code = bb->wait_exit(120s);
+      EXPECT_EQ(code, 0) << bb->output();
+      runs.uninterrupted = read_file(dir_ / "clean" / "trajectory.csv");
+    }
+    runs.journal = dir_ / "faulty" / "journal.db";
+    auto procs = agents(kinds_ids, "faulty");
+    {
+      auto args = scenario;
+      for (std::string a : {"--quiet", "--session-id", "faulty", "--results"}) args.push_back(a);
+      args.push_back((dir_ / "faulty").string());
+      auto bb = blackboard(args, "faulty-1.log");
+      const auto deadline = Clock::now() + 60s;
+      while (Clock::now() < deadline && bb->running()) {
+        if (const auto t = journaled(runs.journal); t && *t >= kill_after) {
+          runs.killed_at = *t;
+          break;
+        }
+        std::this_thread::sleep_for(1ms);
+      }
+      EXPECT_TRUE(bb->running()) << "the session ended before the kill: " << bb->output();
+      bb->kill(SIGKILL);
+      EXPECT_EQ(bb->wait_exit(10s), 128 + SIGKILL);
+    }
+    auto resumed = blackboard({"--resume", runs.journal.string()}, "faulty-2.log");
+    const auto code = resumed->wait_exit(120s);
+    EXPECT_EQ(code, 0) << resumed->output();
+    EXPECT_NE(resumed->output().find("resuming session faulty at tick"), std::string::npos)
+        << resumed->output();
+    runs.resumed = read_file(dir_ / "faulty" / "trajectory.csv");
+    return runs;
+  }
+
+  // Every tick 0..last once, the session ended as `result`.
+  static void expect_complete(const fs::path& journal, const std::string& result) {
+    const JournalReader reader(journal);
+    ASSERT_TRUE(reader.first_tick() && reader.last_tick());
+    EXPECT_EQ(*reader.first_tick(), 0u);
+    EXPECT_EQ(reader.tick_count(), *reader.last_tick() + 1);  // none lost, none twice
+    ASSERT_TRUE(reader.end());
+    EXPECT_EQ(reader.end()->result, result);
+    std::ostringstream exported;
+    reader.export_trajectory(exported);
+    EXPECT_EQ(exported.str(), read_file(journal.parent_path() / "trajectory.csv"));
+  }
+};
+
+TEST_F(BlackboardResume, AKilledLockstepSessionResumesToTheSameTrajectory) {
+  const Runs runs = run_twice({DMU_TEST_SCENARIOS "/long-walk.yaml"},
+                              {{"attraction", "pull-a"}, {"attraction", "pull-b"}}, 1500);
+  EXPECT_GE(runs.killed_at, 1500u);
+  ASSERT_FALSE(runs.uninterrupted.empty());
+  EXPECT_EQ(runs.resumed, runs.uninterrupted);  // byte for byte
+  expect_complete(runs.journal, "target reached");
+}
+
+// The trap check: the visibility agent adapts ε_c each time it computes, so asked for the
+// same tick twice it would answer differently; agents resend their answer instead.
+TEST_F(BlackboardResume, TheTrapCheckResumesToTheSameTrajectoryAndVerdict) {
+  const Runs runs = run_twice({"--builtin", "trap-visibility"},
+                              {{"attraction", "attraction"},
+                               {"repulsion", "repulsion"},
+                               {"head", "cone"},
+                               {"visibility", "visual"}},
+                              40);
+  EXPECT_EQ(runs.resumed, runs.uninterrupted);
+  expect_complete(runs.journal, "target reached");
+}
+
+TEST_F(BlackboardResume, ResumeRefusesWhatItCannotResume) {
+  // An ended session, a file that is no journal, options the journal decides.
+  {
+    auto bb =
+        blackboard({"--builtin", "planar-mobile", "--quiet", "--results", (dir_ / "done").string()},
+                   "done.log");
+    auto procs = agents({{"attraction", "attraction"}, {"constant", "drift"}}, "done");
+    ASSERT_TRUE(bb->wait_exit(60s));
+  }
+  auto ended = blackboard({"--resume", (dir_ / "done" / "journal.db").string()}, "ended.log");
+  EXPECT_EQ(ended->wait_exit(20s), 1);
+  EXPECT_NE(ended->output().find("has ended"), std::string::npos) << ended->output();
+  std::ofstream(dir_ / "not-a-journal.db") << "hello";
+  auto junk = blackboard({"--resume", (dir_ / "not-a-journal.db").string()}, "junk.log");
+  EXPECT_EQ(junk->wait_exit(20s), 1);
+  EXPECT_NE(junk->output().find("not-a-journal.db"), std::string::npos) << junk->output();
+  auto both = blackboard(
+      {"--resume", (dir_ / "done" / "journal.db").string(), "--mode", "realtime"}, "both.log");
+  EXPECT_EQ(both->wait_exit(20s), 1);
+  EXPECT_NE(both->output().find("from the journal"), std::string::npos) << both->output();
+}
+
+}  // namespace
+}  // namespace dmu
