@@ -8,13 +8,18 @@
 #   netns-hosts.sh down PREFIX                        remove them (and the bridge)
 #   netns-hosts.sh run PREFIX I CMD...                run CMD on host I
 #   netns-hosts.sh addr NET I                         print host I's address
+#   netns-hosts.sh loss PREFIX I PERCENT              drop PERCENT % of the packets host I
+#                                                     receives from the network (0: none)
+#   netns-hosts.sh partition PREFIX I on|off          cut host I off the network, or heal it
 #
 # --no-multicast drops every multicast packet in and out of each host (nftables), as on
 # networks that do not carry it: DDS discovery then needs unicast peers
-# (deploy/dds/unicast-peers.xml). Needs root, iproute2 and, for --no-multicast, nftables.
+# (deploy/dds/unicast-peers.xml). Loss and partitions are nftables rules in the host (on its
+# network interface only: a host's own processes still talk over loopback). Needs root,
+# iproute2 and, for --no-multicast, loss and partition, nftables.
 set -euo pipefail
 
-usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
+usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 die() { echo "netns-hosts: $*" >&2; exit 1; }
 
 addr() { echo "10.77.$1.$2"; }
@@ -64,12 +69,54 @@ down() {
   done
 }
 
+host_of() {
+  local prefix=$1 i=$2
+  ip netns list 2>/dev/null | awk '{print $1}' | grep -qx "$prefix-h$i" || die "no host $prefix-h$i (netns-hosts.sh up first)"
+  command -v nft >/dev/null || die "needs nftables (nft)"
+  echo "$prefix-h$i"
+}
+
+# Random drops of what arrives on eth0: both directions of every exchange with another host
+# lose packets, since each end drops on receipt.
+loss() {
+  local h percent=$3
+  h=$(host_of "$1" "$2")
+  [[ $percent =~ ^[0-9]+$ && $percent -le 100 ]] || die "PERCENT must be 0..100, not '$percent'"
+  ip netns exec "$h" nft delete table inet dmu_loss 2>/dev/null || true
+  ((percent == 0)) && return 0
+  ip netns exec "$h" nft -f - <<EOF
+table inet dmu_loss {
+  chain in { type filter hook input priority -10; iifname "eth0" numgen random mod 100 < $percent drop; }
+}
+EOF
+}
+
+partition() {
+  local h state=$3
+  h=$(host_of "$1" "$2")
+  ip netns exec "$h" nft delete table inet dmu_partition 2>/dev/null || true
+  case $state in
+    on)
+      ip netns exec "$h" nft -f - <<'EOF'
+table inet dmu_partition {
+  chain in { type filter hook input priority -20; iifname "eth0" drop; }
+  chain out { type filter hook output priority -20; oifname "eth0" drop; }
+}
+EOF
+      ;;
+    off) ;;
+    *) die "partition: on or off, not '$state'" ;;
+  esac
+}
+
 [[ $# -ge 1 ]] || usage
 case $1 in
   up) [[ $# -ge 4 ]] || usage; up "$2" "$3" "$4" "${5:-}" ;;
   down) [[ $# -eq 2 ]] || usage; down "$2" ;;
   run) [[ $# -ge 4 ]] || usage; prefix=$2 i=$3; shift 3; exec ip netns exec "$prefix-h$i" "$@" ;;
   addr) [[ $# -eq 3 ]] || usage; addr "$2" "$3" ;;
+  loss) [[ $# -eq 4 ]] || usage; loss "$2" "$3" "$4" ;;
+  partition) [[ $# -eq 4 ]] || usage; partition "$2" "$3" "$4" ;;
   -h|--help) usage 0 ;;
   *) usage ;;
 esac

@@ -1,11 +1,12 @@
 # Fault injection (label `faults`): real processes killed and resumed; each test on a DDS
 # domain of its own.
-add_executable(dmu_fault_tests test_resume.cpp)
+add_executable(dmu_fault_tests test_resume.cpp test_hosts.cpp)
 target_link_libraries(dmu_fault_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_fault_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(dmu_fault_tests PRIVATE
   DMU_BLACKBOARD_EXE="$<TARGET_FILE:dmu-blackboard>"
   DMU_AGENT_EXE="$<TARGET_FILE:dmu-agent>"
-  DMU_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/tests/scenarios")
+  DMU_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/tests/scenarios"
+  DMU_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 add_dependencies(dmu_fault_tests dmu-blackboard dmu-agent)
 gtest_discover_tests(dmu_fault_tests PROPERTIES LABELS faults TIMEOUT 300)

@@ -1,0 +1,160 @@
+// Sessions across hosts (label `faults`): the processes spread over network namespaces made by
+// deploy/netns-hosts.sh, with packet loss, a partition, and a discovery server instead of
+// multicast. Needs root (CI runs as root); skipped where namespaces cannot be made.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dmu/core/journal.hpp"
+#include "process_test.hpp"
+
+namespace dmu {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using test::Process;
+using test::read_file;
+using Clock = std::chrono::steady_clock;
+
+const std::string kScript = DMU_DEPLOY_DIR "/netns-hosts.sh";
+
+// The trap check's agents: kind, id.
+const std::vector<std::pair<std::string, std::string>> kTrapAgents = {{"attraction", "attraction"},
+                                                                      {"repulsion", "repulsion"},
+                                                                      {"head", "cone"},
+                                                                      {"visibility", "visual"}};
+
+class Hosts : public test::ProcessTest {
+ protected:
+  void SetUp() override {
+    ProcessTest::SetUp();
+    if (geteuid() != 0) GTEST_SKIP() << "needs root to make network namespaces";
+    prefix_ = "dmuf" + std::to_string(domain_);
+    net_ = domain_;  // 10.77.NET.0/24: one test network per DDS domain lease
+  }
+  void TearDown() override {
+    if (up_) script({"down", prefix_});
+    ProcessTest::TearDown();
+  }
+
+  int script(const std::vector<std::string>& args) {
+    std::string cmd = kScript;
+    for (const auto& a : args) cmd += " '" + a + "'";
+    return std::system((cmd + " >>" + (dir_ / "netns.log").string() + " 2>&1").c_str());
+  }
+  void make_hosts(int n, bool multicast = true) {
+    std::vector<std::string> args = {"up", prefix_, std::to_string(n), std::to_string(net_)};
+    if (!multicast) args.push_back("--no-multicast");
+    if (script(args) != 0)
+      GTEST_SKIP() << "cannot make network namespaces: " << read_file(dir_ / "netns.log");
+    up_ = true;
+  }
+  std::string address(int host) const {
+    return "10.77." + std::to_string(net_) + "." + std::to_string(host);
+  }
+
+  std::vector<std::string> env() const {
+    std::vector<std::string> e = {"DMU_DOMAIN=" + std::to_string(domain_)};
+    if (!profile_.empty()) e.push_back("DMU_DDS_PROFILE=" + profile_.string());
+    return e;
+  }
+  // A process on host `host` (0: this machine, outside the test hosts).
+  std::unique_ptr<Process> on(int host, std::vector<std::string> argv, const std::string& log) {
+    if (host > 0)
+      argv.insert(argv.begin(),
+                  {"/usr/sbin/ip", "netns", "exec", prefix_ + "-h" + std::to_string(host)});
+    return std::make_unique<Process>(argv, dir_ / log, env());
+  }
+  std::unique_ptr<Process> agent(int host, const std::string& kind, const std::string& id,
+                                 const std::string& run) {
+    return on(host, {DMU_AGENT_EXE, kind, "--id", id, "--quiet"}, run + "-" + id + ".log");
+  }
+
+  // The trap check in lockstep, the blackboard on `bb_host`, agent i on hosts[i]; returns its
+  // trajectory.
+  std::string trap_check(const std::string& run, int bb_host, const std::vector<int>& hosts) {
+    auto bb = on(bb_host,
+                 {DMU_BLACKBOARD_EXE, "--builtin", "trap-visibility", "--quiet", "--results",
+                  (dir_ / run).string()},
+                 run + "-blackboard.log");
+    std::vector<std::unique_ptr<Process>> agents;
+    for (std::size_t i = 0; i < kTrapAgents.size(); ++i)
+      agents.push_back(agent(hosts[i], kTrapAgents[i].first, kTrapAgents[i].second, run));
+    const auto code = bb->wait_exit(120s);
+    EXPECT_EQ(code, 0) << bb->output();
+    return read_file(dir_ / run / "trajectory.csv");
+  }
+
+  std::string prefix_;
+  int net_ = 0;
+  bool up_ = false;
+  fs::path profile_;
+};
+
+TEST_F(Hosts, OverFourHostsAndWithTenPercentLossTheLockstepTrajectoryIsTheOneHostOne) {
+  const std::string one_host = trap_check("local", 0, {0, 0, 0, 0});
+  ASSERT_FALSE(one_host.empty());
+  make_hosts(4);
+  const std::string spread = trap_check("spread", 1, {2, 3, 3, 4});
+  EXPECT_EQ(spread, one_host);
+  for (int h = 1; h <= 4; ++h) ASSERT_EQ(script({"loss", prefix_, std::to_string(h), "10"}), 0);
+  const auto t0 = Clock::now();
+  const std::string lossy = trap_check("lossy", 1, {2, 3, 3, 4});
+  std::cout << "[ info ] the trap check over 4 hosts with 10 % loss on every host took "
+            << std::chrono::duration<double>(Clock::now() - t0).count() << " s\n";
+  EXPECT_EQ(lossy, one_host);  // reliable topics resend what is lost; lockstep waits for it
+}
+
+TEST_F(Hosts, AnAgentCutOffForThreeSecondsIsLostThenRejoinsAndTheSessionSucceeds) {
+  make_hosts(3);
+  auto bb = on(1,
+               {DMU_BLACKBOARD_EXE, DMU_TEST_SCENARIOS "/partition-walk.yaml", "--results",
+                (dir_ / "run").string(), "--progress", "0.5"},
+               "blackboard.log");
+  auto a = agent(2, "attraction", "pull-a", "run");
+  auto b = agent(3, "attraction", "pull-b", "run");
+  ASSERT_TRUE(bb->wait_output("agent 'pull-b' (attraction) joined", 30s)) << bb->output();
+  ASSERT_TRUE(bb->wait_output("session started", 30s)) << bb->output();
+  std::this_thread::sleep_for(1s);
+  ASSERT_EQ(script({"partition", prefix_, "3", "on"}), 0);
+  const auto cut = Clock::now();
+  EXPECT_TRUE(bb->wait_output("agent 'pull-b' lost", 5s)) << bb->output();
+  const double detected = std::chrono::duration<double>(Clock::now() - cut).count();
+  std::this_thread::sleep_until(cut + 3s);
+  ASSERT_EQ(script({"partition", prefix_, "3", "off"}), 0);
+  const auto healed = Clock::now();
+  EXPECT_TRUE(bb->wait_output("agent 'pull-b' (attraction) joined", 20s, 2)) << bb->output();
+  const double rejoined = std::chrono::duration<double>(Clock::now() - healed).count();
+  std::cout << "[ info ] pull-b lost " << detected << " s after the cut, rejoined " << rejoined
+            << " s after the heal\n";
+  EXPECT_LT(detected, 3.0);
+  EXPECT_EQ(bb->wait_exit(60s), 0) << bb->output();  // the target reached
+}
+
+TEST_F(Hosts, ADiscoveryServerReplacesMulticast) {
+  make_hosts(3, /*multicast=*/false);
+  // The project's profile with the server's address on host 1.
+  std::string xml = read_file(DMU_DEPLOY_DIR "/dds/discovery-server.xml");
+  xml = std::regex_replace(xml, std::regex("<address>127\\.0\\.0\\.1</address>"),
+                           "<address>" + address(1) + "</address>");
+  profile_ = dir_ / "discovery-server.xml";
+  std::ofstream(profile_) << xml;
+  auto server = on(1, {"/usr/bin/fastdds", "discovery", "-i", "0", "-l", address(1), "-p", "11811"},
+                   "server.log");
+  std::this_thread::sleep_for(500ms);
+  ASSERT_TRUE(server->running()) << server->output();
+  const std::string spread = trap_check("served", 1, {2, 3, 2, 3});
+  EXPECT_FALSE(spread.empty());
+}
+
+}  // namespace
+}  // namespace dmu
