@@ -1,7 +1,8 @@
 # Fault injection (label `faults`): real processes killed and resumed; each test on a DDS
 # domain of its own.
-add_executable(dmu_fault_tests test_resume.cpp test_hosts.cpp)
-target_link_libraries(dmu_fault_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
+add_executable(dmu_fault_tests test_resume.cpp test_hosts.cpp test_kills.cpp)
+target_link_libraries(dmu_fault_tests PRIVATE dmu::core nlohmann_json::nlohmann_json GTest::gtest_main
+  dmu::warnings)
 target_include_directories(dmu_fault_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(dmu_fault_tests PRIVATE
   DMU_BLACKBOARD_EXE="$<TARGET_FILE:dmu-blackboard>"

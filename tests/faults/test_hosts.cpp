@@ -15,6 +15,7 @@
 
 #include "dmu/core/journal.hpp"
 #include "process_test.hpp"
+#include "reliability.hpp"
 
 namespace dmu {
 namespace {
@@ -112,6 +113,12 @@ TEST_F(Hosts, OverFourHostsAndWithTenPercentLossTheLockstepTrajectoryIsTheOneHos
   std::cout << "[ info ] the trap check over 4 hosts with 10 % loss on every host took "
             << std::chrono::duration<double>(Clock::now() - t0).count() << " s\n";
   EXPECT_EQ(lossy, one_host);  // reliable topics resend what is lost; lockstep waits for it
+  test::record_fault(
+      {"10 % random packet loss on every one of 4 hosts (trap check, lockstep)", 1, !HasFailure(),
+       std::nullopt, std::nullopt,
+       "none: trajectory byte-identical to the one-host run (slower: lost packets "
+       "are resent)",
+       "Hosts.OverFourHostsAndWithTenPercentLossTheLockstepTrajectoryIsTheOneHostOne"});
 }
 
 TEST_F(Hosts, AnAgentCutOffForThreeSecondsIsLostThenRejoinsAndTheSessionSucceeds) {
@@ -138,6 +145,11 @@ TEST_F(Hosts, AnAgentCutOffForThreeSecondsIsLostThenRejoinsAndTheSessionSucceeds
             << " s after the heal\n";
   EXPECT_LT(detected, 3.0);
   EXPECT_EQ(bb->wait_exit(60s), 0) << bb->output();  // the target reached
+  test::record_fault({"3 s partition of one agent's host, then healed (realtime walk)", 1,
+                      !HasFailure(), detected, rejoined,
+                      "none of the session's: the agent's contributions during the cut are "
+                      "missing (it was cut off), the others' go on",
+                      "Hosts.AnAgentCutOffForThreeSecondsIsLostThenRejoinsAndTheSessionSucceeds"});
 }
 
 TEST_F(Hosts, ADiscoveryServerReplacesMulticast) {

@@ -13,6 +13,7 @@
 
 #include "dmu/core/journal.hpp"
 #include "process_test.hpp"
+#include "reliability.hpp"
 
 namespace dmu {
 namespace {
@@ -57,6 +58,7 @@ class BlackboardResume : public test::ProcessTest {
     std::string uninterrupted, resumed;
     fs::path journal;
     std::uint64_t killed_at = 0;
+    std::optional<double> recover_seconds;  // from --resume to its first tick
   };
   Runs run_twice(const std::vector<std::string>& scenario,
                  const std::vector<std::pair<std::string, std::string>>& kinds_ids,
@@ -91,7 +93,10 @@ class BlackboardResume : public test::ProcessTest {
       bb->kill(SIGKILL);
       EXPECT_EQ(bb->wait_exit(10s), 128 + SIGKILL);
     }
+    const auto resume_started = Clock::now();
     auto resumed = blackboard({"--resume", runs.journal.string()}, "faulty-2.log");
+    if (resumed->wait_output("session started", 60s))
+      runs.recover_seconds = std::chrono::duration<double>(Clock::now() - resume_started).count();
     const auto code = resumed->wait_exit(120s);
     EXPECT_EQ(code, 0) << resumed->output();
     EXPECT_NE(resumed->output().find("resuming session faulty at tick"), std::string::npos)
@@ -121,6 +126,12 @@ TEST_F(BlackboardResume, AKilledLockstepSessionResumesToTheSameTrajectory) {
   ASSERT_FALSE(runs.uninterrupted.empty());
   EXPECT_EQ(runs.resumed, runs.uninterrupted);  // byte for byte
   expect_complete(runs.journal, "target reached");
+  test::record_fault({"SIGKILL of the blackboard (lockstep walk, tick " +
+                          std::to_string(runs.killed_at) + "), then --resume",
+                      1, !HasFailure(), std::nullopt, runs.recover_seconds,
+                      "none: trajectory byte-identical to an uninterrupted run, every tick "
+                      "journaled once",
+                      "BlackboardResume.AKilledLockstepSessionResumesToTheSameTrajectory"});
 }
 
 // The trap check: the visibility agent adapts ε_c each time it computes, so asked for the
@@ -134,6 +145,11 @@ TEST_F(BlackboardResume, TheTrapCheckResumesToTheSameTrajectoryAndVerdict) {
                               40);
   EXPECT_EQ(runs.resumed, runs.uninterrupted);
   expect_complete(runs.journal, "target reached");
+  test::record_fault({"SIGKILL of the blackboard (trap check, tick " +
+                          std::to_string(runs.killed_at) + "), then --resume",
+                      1, !HasFailure(), std::nullopt, runs.recover_seconds,
+                      "none: trajectory and verdict as uninterrupted, every tick journaled once",
+                      "BlackboardResume.TheTrapCheckResumesToTheSameTrajectoryAndVerdict"});
 }
 
 TEST_F(BlackboardResume, ResumeRefusesWhatItCannotResume) {
