@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -99,6 +100,7 @@ class Hosts : public test::ProcessTest {
   int net_ = 0;
   bool up_ = false;
   fs::path profile_;
+  int blackboards_ = 0;
 };
 
 TEST_F(Hosts, OverFourHostsAndWithTenPercentLossTheLockstepTrajectoryIsTheOneHostOne) {
@@ -166,6 +168,104 @@ TEST_F(Hosts, ADiscoveryServerReplacesMulticast) {
   ASSERT_TRUE(server->running()) << server->output();
   const std::string spread = trap_check("served", 1, {2, 3, 2, 3});
   EXPECT_FALSE(spread.empty());
+}
+
+// The "done when": one four-host session with 10 % loss throughout, agents killed (and
+// restarted once reported lost), a 3 s partition of a host, the blackboard killed and resumed
+// from its journal, ends with the verdict of a clean run of the same session.
+TEST_F(Hosts, AFourHostSessionThroughEveryFaultEndsWithTheVerdictOfACleanOne) {
+  make_hosts(4);
+  // Realtime at ~7 ticks a second: the check takes ~25 s, time for every fault.
+  const std::vector<std::string> realtime = {"--builtin", "trap-visibility", "--mode",
+                                             "realtime",  "--tick-period",   "0.15"};
+  // Agent i runs on host kHost[i]: attraction on 2, repulsion and cone on 3, visual on 4.
+  const std::array<int, 4> kHost = {2, 3, 3, 4};
+  auto run_blackboard = [&](const std::string& run, std::vector<std::string> args) {
+    args.insert(args.begin(), DMU_BLACKBOARD_EXE);
+    return on(1, args, run + "-blackboard-" + std::to_string(++blackboards_) + ".log");
+  };
+  auto verdict = [](const std::string& out) {
+    const auto at = out.find("view:    ");
+    return at == std::string::npos ? std::string() : out.substr(at, out.find('\n', at) - at);
+  };
+  std::string clean_verdict;
+  {
+    auto args = realtime;
+    args.insert(args.end(), {"--results", (dir_ / "clean").string()});
+    auto bb = run_blackboard("clean", args);
+    std::vector<std::unique_ptr<Process>> agents;
+    for (std::size_t i = 0; i < kTrapAgents.size(); ++i)
+      agents.push_back(agent(kHost[i], kTrapAgents[i].first, kTrapAgents[i].second, "clean"));
+    ASSERT_EQ(bb->wait_exit(120s), 0) << bb->output();
+    clean_verdict = verdict(bb->output());
+    ASSERT_NE(clean_verdict.find("target visible"), std::string::npos) << bb->output();
+  }
+
+  for (int h = 1; h <= 4; ++h) ASSERT_EQ(script({"loss", prefix_, std::to_string(h), "10"}), 0);
+  auto args = realtime;
+  args.insert(args.end(), {"--results", (dir_ / "faulty").string()});
+  auto bb = run_blackboard("faulty", args);
+  std::array<std::unique_ptr<Process>, 4> agents;
+  std::array<int, 4> generation{};
+  auto start = [&](std::size_t i) {
+    agents[i] = agent(kHost[i], kTrapAgents[i].first, kTrapAgents[i].second,
+                      "faulty-" + std::to_string(generation[i]++));
+  };
+  for (std::size_t i = 0; i < agents.size(); ++i) start(i);
+  auto count = [&](std::size_t i, const std::string& what) {
+    return Process::occurrences(bb->output(), "agent '" + kTrapAgents[i].second + "' " + what);
+  };
+  auto joined = [&](std::size_t i) { return "(" + kTrapAgents[i].first + ") joined"; };
+  int kills = 0;
+  std::vector<double> detect;
+  // Killed, reported lost, started again and joined again.
+  auto kill_agent = [&](std::size_t i) {
+    const int lost = count(i, "lost"), back = count(i, joined(i));
+    agents[i]->kill(SIGKILL);
+    ++kills;
+    const auto t0 = Clock::now();
+    EXPECT_TRUE(bb->wait_output("agent '" + kTrapAgents[i].second + "' lost", 10s, lost + 1))
+        << bb->output();
+    detect.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    start(i);
+    EXPECT_TRUE(
+        bb->wait_output("agent '" + kTrapAgents[i].second + "' " + joined(i), 20s, back + 1))
+        << bb->output();
+  };
+  ASSERT_TRUE(bb->wait_output("session started", 30s)) << bb->output();
+  for (std::size_t i = 0; i < agents.size(); ++i)  // in realtime, agents join as they come
+    ASSERT_TRUE(bb->wait_output("agent '" + kTrapAgents[i].second + "' " + joined(i), 30s))
+        << bb->output();
+  std::this_thread::sleep_for(1500ms);
+  kill_agent(3);                                            // visual
+  kill_agent(0);                                            // attraction
+  ASSERT_EQ(script({"partition", prefix_, "3", "on"}), 0);  // repulsion and cone cut off
+  std::this_thread::sleep_for(3s);
+  ASSERT_EQ(script({"partition", prefix_, "3", "off"}), 0);
+  std::this_thread::sleep_for(500ms);
+  ASSERT_TRUE(bb->running()) << "the session ended before the blackboard's kill: " << bb->output();
+  bb->kill(SIGKILL);
+  ASSERT_EQ(bb->wait_exit(10s), 128 + SIGKILL);
+  const auto resumed_at = Clock::now();
+  bb = run_blackboard("faulty", {"--resume", (dir_ / "faulty" / "journal.db").string()});
+  ASSERT_TRUE(bb->wait_output("session started", 30s)) << bb->output();
+  const double resume_seconds = std::chrono::duration<double>(Clock::now() - resumed_at).count();
+  ASSERT_TRUE(bb->wait_output("agent 'cone' (head) joined", 30s)) << bb->output();
+  kill_agent(2);  // cone
+  EXPECT_EQ(bb->wait_exit(120s), 0) << bb->output();
+  EXPECT_EQ(verdict(bb->output()), clean_verdict) << bb->output();
+  const JournalReader journal(dir_ / "faulty" / "journal.db");
+  ASSERT_TRUE(journal.last_tick());
+  EXPECT_EQ(journal.tick_count(), *journal.last_tick() + 1);  // no tick lost or twice
+  std::cout << "[ info ] " << kills << " agent kills (lost after " << test::median(detect)
+            << " s median), a 3 s partition and the blackboard resumed in " << resume_seconds
+            << " s, with 10 % loss: " << verdict(bb->output()) << "\n";
+  test::record_fault(
+      {"all at once over 4 hosts: 10 % loss, 3 agent kills, a 3 s partition, the "
+       "blackboard killed and resumed (trap check, realtime)",
+       1, !HasFailure(), test::median(detect), resume_seconds,
+       "none: the clean run's verdict, every tick journaled once",
+       "Hosts.AFourHostSessionThroughEveryFaultEndsWithTheVerdictOfACleanOne"});
 }
 
 }  // namespace
