@@ -7,7 +7,8 @@ target_include_directories(dmu_fault_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/s
 target_compile_definitions(dmu_fault_tests PRIVATE
   DMU_BLACKBOARD_EXE="$<TARGET_FILE:dmu-blackboard>"
   DMU_AGENT_EXE="$<TARGET_FILE:dmu-agent>"
+  DMU_JOURNAL_EXE="$<TARGET_FILE:dmu-journal>"
   DMU_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/tests/scenarios"
   DMU_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
-add_dependencies(dmu_fault_tests dmu-blackboard dmu-agent)
+add_dependencies(dmu_fault_tests dmu-blackboard dmu-agent dmu-journal)
 gtest_discover_tests(dmu_fault_tests PROPERTIES LABELS faults TIMEOUT 300)

@@ -126,6 +126,14 @@ TEST_F(BlackboardResume, AKilledLockstepSessionResumesToTheSameTrajectory) {
   ASSERT_FALSE(runs.uninterrupted.empty());
   EXPECT_EQ(runs.resumed, runs.uninterrupted);  // byte for byte
   expect_complete(runs.journal, "target reached");
+  // dmu-journal exports the same trajectory, and says how the session ended.
+  Process exported({DMU_JOURNAL_EXE, "trajectory", runs.journal.string()}, dir_ / "exported.csv");
+  ASSERT_EQ(exported.wait_exit(30s), 0);
+  EXPECT_EQ(read_file(dir_ / "exported.csv"), runs.uninterrupted);
+  Process info({DMU_JOURNAL_EXE, "info", runs.journal.string()}, dir_ / "info.txt");
+  ASSERT_EQ(info.wait_exit(30s), 0);
+  EXPECT_NE(info.output().find("ended:     target reached (exit 0)"), std::string::npos)
+      << info.output();
   test::record_fault({"SIGKILL of the blackboard (lockstep walk, tick " +
                           std::to_string(runs.killed_at) + "), then --resume",
                       1, !HasFailure(), std::nullopt, runs.recover_seconds,
