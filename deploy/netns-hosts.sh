@@ -4,7 +4,10 @@
 # nowhere. Used by the tests of remote operators (and sessions across hosts) to run processes
 # on "other machines" without other machines.
 #
-#   netns-hosts.sh up PREFIX N NET [--no-multicast]   make PREFIX-h1..PREFIX-hN (NET: 0-255)
+#   netns-hosts.sh up PREFIX N NET [--no-multicast] [--root]
+#                                                     make PREFIX-h1..PREFIX-hN (NET: 0-255);
+#                                                     --root: this machine joins as 10.77.NET.254
+#                                                     (a browser here reaches a viewer there)
 #   netns-hosts.sh down PREFIX                        remove them (and the bridge)
 #   netns-hosts.sh run PREFIX I CMD...                run CMD on host I
 #   netns-hosts.sh addr NET I                         print host I's address
@@ -19,13 +22,20 @@
 # iproute2 and, for --no-multicast, loss and partition, nftables.
 set -euo pipefail
 
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
+usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 die() { echo "netns-hosts: $*" >&2; exit 1; }
 
 addr() { echo "10.77.$1.$2"; }
 
 up() {
-  local prefix=$1 n=$2 net=$3 multicast=${4:-}
+  local prefix=$1 n=$2 net=$3 multicast="" with_root=false
+  for flag in "${@:4}"; do
+    case $flag in
+      --no-multicast) multicast=$flag ;;
+      --root) with_root=true ;;
+      *) die "unknown option '$flag'" ;;
+    esac
+  done
   [[ $n =~ ^[0-9]+$ && $n -ge 1 && $n -le 200 ]] || die "N must be 1..200, not '$n'"
   [[ $net =~ ^[0-9]+$ && $net -le 255 ]] || die "NET must be 0..255, not '$net'"
   [[ $(id -u) -eq 0 ]] || die "needs root (network namespaces)"
@@ -58,10 +68,18 @@ table inet dmu_no_multicast {
 EOF
     fi
   done
+  if $with_root; then
+    ip link add "$prefix-r" type veth peer name "$prefix-rp"
+    ip link set "$prefix-rp" netns "$sw"
+    ip -n "$sw" link set "$prefix-rp" master br0 up
+    ip addr add "$(addr "$net" 254)/24" dev "$prefix-r"
+    ip link set "$prefix-r" up
+  fi
 }
 
 down() {
   local prefix=$1
+  ip link del "$prefix-r" 2>/dev/null || true
   for ns in $(ip netns list 2>/dev/null | awk '{print $1}' | grep -E "^$prefix-(h[0-9]+|sw)$" || true); do
     # Processes left in a host would keep it alive: stop them first.
     for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -9 "$pid" 2>/dev/null || true; done
@@ -111,7 +129,7 @@ EOF
 
 [[ $# -ge 1 ]] || usage
 case $1 in
-  up) [[ $# -ge 4 ]] || usage; up "$2" "$3" "$4" "${5:-}" ;;
+  up) [[ $# -ge 4 ]] || usage; shift; up "$@" ;;
   down) [[ $# -eq 2 ]] || usage; down "$2" ;;
   run) [[ $# -ge 4 ]] || usage; prefix=$2 i=$3; shift 3; exec ip netns exec "$prefix-h$i" "$@" ;;
   addr) [[ $# -eq 3 ]] || usage; addr "$2" "$3" ;;

@@ -268,5 +268,25 @@ TEST_F(Hosts, AFourHostSessionThroughEveryFaultEndsWithTheVerdictOfACleanOne) {
        "Hosts.AFourHostSessionThroughEveryFaultEndsWithTheVerdictOfACleanOne"});
 }
 
+// The harness itself (deploy/run-multihost.sh): the cooperative session — two operators on two
+// hosts replaying their recordings, each driving its own actor, the automatic agents on a
+// third, the blackboard on a fourth — ends as it does on one host, trajectory and all.
+TEST_F(Hosts, TheCooperativeSessionOverFourHostsIsTheOneHostSession) {
+  Process run({"/bin/bash", DMU_DEPLOY_DIR "/run-multihost.sh", "--compare", "--net",
+               std::to_string(net_), "--out", (dir_ / "multihost").string()},
+              dir_ / "run-multihost.log", env());
+  const auto code = run.wait_exit(180s);
+  if (code == 1 && run.output().find("needs root") != std::string::npos)
+    GTEST_SKIP() << run.output();
+  EXPECT_EQ(code, 0) << run.output();
+  EXPECT_NE(run.output().find("the trajectories over 4 hosts and on one are identical"),
+            std::string::npos)
+      << run.output();
+  // Both operators drove their actors.
+  const std::string trajectory = read_file(dir_ / "multihost" / "spread" / "trajectory.csv");
+  EXPECT_NE(trajectory.find("op-cart"), std::string::npos);
+  EXPECT_NE(trajectory.find("op-crate"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace dmu
