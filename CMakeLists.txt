@@ -44,6 +44,7 @@ add_subdirectory(blackboard_server)
 add_subdirectory(agents)
 add_subdirectory(operator_bridge)
 add_subdirectory(viewer)
+add_subdirectory(deploy/launcher)
 
 if(DMU_BUILD_TESTS)
   enable_testing()

@@ -45,3 +45,4 @@ gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT
 add_subdirectory(operator)
 add_subdirectory(viewer)
 add_subdirectory(faults)
+add_subdirectory(launcher)
