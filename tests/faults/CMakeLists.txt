@@ -8,7 +8,8 @@ target_compile_definitions(dmu_fault_tests PRIVATE
   DMU_BLACKBOARD_EXE="$<TARGET_FILE:dmu-blackboard>"
   DMU_AGENT_EXE="$<TARGET_FILE:dmu-agent>"
   DMU_JOURNAL_EXE="$<TARGET_FILE:dmu-journal>"
+  DMU_OPERATOR_EXE="$<TARGET_FILE:dmu-operator>"
   DMU_TEST_SCENARIOS="${PROJECT_SOURCE_DIR}/tests/scenarios"
   DMU_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
-add_dependencies(dmu_fault_tests dmu-blackboard dmu-agent dmu-journal)
+add_dependencies(dmu_fault_tests dmu-blackboard dmu-agent dmu-journal dmu-operator)
 gtest_discover_tests(dmu_fault_tests PROPERTIES LABELS faults TIMEOUT 300)

@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
+#include <fstream>
 #include <map>
 #include <string>
 #include <thread>
@@ -116,6 +118,57 @@ TEST_F(AgentKills, TwentyKillsOverEveryKindAndTheTrapCheckStillSucceeds) {
                           ? "none (every tick journaled)"
                           : "ticks missing",
                       "AgentKills.TwentyKillsOverEveryKindAndTheTrapCheckStillSucceeds"});
+}
+
+// The operator bridge SIGKILLed while it drives (a recording replayed by tick, in realtime):
+// nothing of it is applied after the tick it last saw — a contribution is for one tick — and
+// the blackboard reports it lost within about a second.
+TEST_F(AgentKills, AKilledOperatorBridgeStopsDrivingAtOnce) {
+  std::ofstream(dir_ / "push.rec") << "0 0 motion 350 0 0 0 0 0\n";  // +x from the first tick
+  Process bb({DMU_BLACKBOARD_EXE, DMU_TEST_SCENARIOS "/operator-drive.yaml", "--results",
+              (dir_ / "run").string()},
+             dir_ / "blackboard.log", env());
+  Process op({DMU_OPERATOR_EXE, "--id", "operator", "--replay", (dir_ / "push.rec").string()},
+             dir_ / "operator.log", env());
+  const auto journal = dir_ / "run" / "journal.db";
+  auto last_tick = [&]() -> std::uint64_t {
+    try {
+      return JournalReader(journal).last_tick().value_or(0);
+    } catch (const JournalError&) {
+      return 0;  // not there yet
+    }
+  };
+  for (auto until = Clock::now() + 30s; Clock::now() < until && last_tick() < 100;)
+    std::this_thread::sleep_for(5ms);
+  op.kill(SIGKILL);
+  const auto killed = Clock::now();
+  const std::uint64_t killed_at = last_tick();  // the newest state it can have seen, or one more
+  ASSERT_GE(killed_at, 100u) << bb.output();
+  ASSERT_TRUE(bb.wait_output("agent 'operator' lost", 10s)) << bb.output();
+  const double detect = std::chrono::duration<double>(Clock::now() - killed).count();
+  EXPECT_LT(detect, 3.0);
+  for (auto until = Clock::now() + 30s; Clock::now() < until && last_tick() < killed_at + 100;)
+    std::this_thread::sleep_for(5ms);
+  bb.kill(SIGINT);
+  ASSERT_EQ(bb.wait_exit(20s), 5) << bb.output();
+  // Row k of the trajectory holds the contributions of tick k - 1.
+  const JournalReader reader(journal);
+  std::uint64_t last_driven = 0;
+  for (std::uint64_t k = 1; k <= *reader.last_tick(); ++k) {
+    const auto t = reader.state_at(k);
+    ASSERT_TRUE(t);
+    if (std::find(t->contributors.begin(), t->contributors.end(), "operator") !=
+        t->contributors.end())
+      last_driven = k - 1;
+  }
+  EXPECT_GE(last_driven + 5, killed_at);  // it drove until it was killed
+  EXPECT_LE(last_driven, killed_at + 1) << "the operator's effect outlived its process";
+  test::record_fault({"SIGKILL of the operator bridge while it drives", 1, !HasFailure(), detect,
+                      std::nullopt,
+                      "none: its last contribution was for tick " + std::to_string(last_driven) +
+                          ", the newest state when it was killed " + std::to_string(killed_at) +
+                          "; nothing applied after its death",
+                      "AgentKills.AKilledOperatorBridgeStopsDrivingAtOnce"});
 }
 
 }  // namespace

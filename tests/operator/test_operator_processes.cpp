@@ -14,7 +14,6 @@
 
 #include "dmu/core/operator_input.hpp"
 #include "process_test.hpp"
-#include "reliability.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -237,12 +236,6 @@ TEST_F(Operator, KilledBridgeStopsAtOnceAndIsReportedLost) {
   EXPECT_LE(last_operator, *killed_at + 15) << "the operator's effect outlived its process";
   const std::string events = read_file(dir_ / "run" / "events.log");
   EXPECT_NE(events.find("agent-lost\toperator"), std::string::npos) << events;
-  dmu::test::record_fault(
-      {"SIGKILL of the operator bridge", 1, !HasFailure(), detect, std::nullopt,
-       "none; its contribution stopped " +
-           std::to_string(last_operator > *killed_at ? last_operator - *killed_at : 0) +
-           " ticks after the kill (at 50 Hz), nothing applied after its death",
-       "Operator.KilledBridgeStopsAtOnceAndIsReportedLost"});
 }
 
 // The U-shaped local minimum: the automatic agents alone stall; the operator's recording
