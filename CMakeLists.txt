@@ -36,6 +36,7 @@ find_package(assimp REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(Boost 1.74 REQUIRED CONFIG)    # Beast and Asio for the viewer, header-only
 find_package(nlohmann_json 3.10 REQUIRED)  # the viewer's messages
+find_package(SQLite3 REQUIRED)             # the session journal (core/journal.cpp)
 
 add_subdirectory(idl)
 add_subdirectory(core)

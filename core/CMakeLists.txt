@@ -18,9 +18,6 @@ foreach(name IN LISTS builtin_files)
 endforeach()
 configure_file(src/builtin_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp @ONLY)
 
-# The session journal (journal.cpp): SQLite in WAL mode.
-find_package(SQLite3 REQUIRED)
-
 add_library(dmu_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp
   src/model.cpp

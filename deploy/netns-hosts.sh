@@ -29,6 +29,8 @@ addr() { echo "10.77.$1.$2"; }
 
 up() {
   local prefix=$1 n=$2 net=$3 multicast="" with_root=false
+  # Names of interfaces hold at most 15 characters: PREFIX-rp must fit.
+  [[ $prefix =~ ^[a-z0-9]{1,10}$ ]] || die "PREFIX must be 1-10 lowercase letters or digits, not '$prefix'"
   for flag in "${@:4}"; do
     case $flag in
       --no-multicast) multicast=$flag ;;
@@ -50,11 +52,11 @@ up() {
     local h="$prefix-h$i"
     ip netns add "$h"
     # Interface names are per namespace: the same short names in every host.
-    ip link add "dmu$$-$i" type veth peer name "dmu$$-$i-p"
-    ip link set "dmu$$-$i" netns "$h"
-    ip link set "dmu$$-$i-p" netns "$sw"
-    ip -n "$h" link set "dmu$$-$i" name eth0
-    ip -n "$sw" link set "dmu$$-$i-p" name "p$i"
+    ip link add "v$$a$i" type veth peer name "v$$b$i"
+    ip link set "v$$a$i" netns "$h"
+    ip link set "v$$b$i" netns "$sw"
+    ip -n "$h" link set "v$$a$i" name eth0
+    ip -n "$sw" link set "v$$b$i" name "p$i"
     ip -n "$sw" link set "p$i" master br0 up
     ip -n "$h" addr add "$(addr "$net" "$i")/24" dev eth0
     ip -n "$h" link set eth0 up

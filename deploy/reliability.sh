@@ -10,14 +10,23 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-$root/docs/reliability.md}
 "$root/deploy/build.sh" >&2
 records=$(mktemp /tmp/dmu-reliability.XXXXXX.jsonl)
-trap 'rm -f "$records"' EXIT
+log=$(mktemp /tmp/dmu-reliability.XXXXXX.log)
+trap 'rm -f "$records" "$log"' EXIT
 set +e
-DMU_RELIABILITY_OUT=$records ctest --test-dir "$root/build" -L faults --output-on-failure >&2
-faults=$?
+DMU_RELIABILITY_OUT=$records ctest --test-dir "$root/build" -L faults --output-on-failure 2>&1 | tee "$log" >&2
+faults=${PIPESTATUS[0]}
 set -e
-python3 - "$records" "$out" "$faults" <<'PY'
+python3 - "$records" "$out" "$faults" "$log" <<'PY'
 import json, os, platform, subprocess, sys, datetime
-records_file, out, faults = sys.argv[1], sys.argv[2], int(sys.argv[3])
+records_file, out, faults, log = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+# Tests that failed or were skipped: a fault whose test fails before it records has no row,
+# so they are listed under the table.
+failed, skipped, section = [], [], None
+for line in open(log):
+  if line.startswith('The following tests FAILED'): section = failed; continue
+  if line.startswith('The following tests did not run'): section = skipped; continue
+  if section is not None and line.startswith('\t'): section.append(line.strip())
+  elif section is not None and line.strip() == '': section = None
 rows = [json.loads(l) for l in open(records_file) if l.strip()]
 cpu = next((l.split(':', 1)[1].strip() for l in open('/proc/cpuinfo') if l.startswith('model name')), 'unknown')
 def secs(v): return '-' if v is None else f'{v:.2f} s'
@@ -39,6 +48,12 @@ for r in rows:
                f"{secs(r['detect_seconds'])} | {secs(r['recover_seconds'])} | {r['data_lost']} |")
 if not rows:
   lines.append('| (no test recorded a fault: were they skipped?) | | | | | |')
+if failed:
+  lines += ['', '**Failed** (their faults have no row, or a row with survived "no"):', '']
+  lines += [f'- {t}' for t in failed]
+if skipped:
+  lines += ['', 'Skipped (not measured in this run):', '']
+  lines += [f'- {t}' for t in skipped]
 lines += [
   '',
   '**Detect**: from the fault to the blackboard reporting the process lost (its 1 s liveliness',

@@ -55,7 +55,9 @@ cleanup() {
   wait 2>/dev/null || true
   $keep || "$hosts" down "$prefix" 2>/dev/null || true
 }
-trap cleanup EXIT INT TERM
+trap cleanup EXIT
+trap 'cleanup; exit 130' INT
+trap 'cleanup; exit 143' TERM
 
 bb_args=("$scenario" --quiet)
 [[ -n $period ]] && bb_args+=(--mode realtime --tick-period "$period")
@@ -76,6 +78,7 @@ session() {  # session NAME RUNNER...  (RUNNER: a command prefix per host, or no
     "${on[@]}" 1 "$b/blackboard_server/dmu-blackboard" "${bb_args[@]}" --results "$out/$name" >"$out/$name-blackboard.log" 2>&1 &
   fi
   local bb=$!
+  pids+=("$bb")
   if $viewer && [[ $local_run != local ]]; then
     start 1 viewer "$b/viewer/dmu-viewer" --bind 0.0.0.0 --port 8080 --quiet
     echo "run-multihost: the viewer is at http://$("$hosts" addr "$net" 1):8080/"
@@ -94,6 +97,10 @@ session() {  # session NAME RUNNER...  (RUNNER: a command prefix per host, or no
   set +e
   wait "$bb"
   local code=$?
+  # The session's other processes end with it (or are ended): none may join the next one.
+  ((${#pids[@]})) && kill "${pids[@]}" 2>/dev/null
+  wait 2>/dev/null
+  pids=()
   set -e
   echo "run-multihost: $name: the blackboard exited with $code ($(grep -m1 '^result:' "$out/$name-blackboard.log" || true))"
   return $code

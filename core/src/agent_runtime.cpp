@@ -17,6 +17,15 @@ struct Bound {
   std::unique_ptr<AgentAlgorithm> algorithm;
 };
 
+// Whether `now` asks what `before` asked: the same tick of the same session with the same
+// database (its publisher and who is due aside).
+bool same_question(const StateData& before, const StateData& now) {
+  return before.session_id == now.session_id && before.tick == now.tick && before.q == now.q &&
+         before.delta_pos == now.delta_pos && before.delta_or == now.delta_or &&
+         before.waypoints == now.waypoints && before.moves == now.moves &&
+         before.resets == now.resets && before.running == now.running;
+}
+
 void publish_display(AgentBus& bus, const AgentAlgorithm& algorithm, const StateData& state,
                      const Contribution& c) {
   thread_local std::vector<ContactSegment> lines;
@@ -55,8 +64,8 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
   auto waiting_since = Clock::now();
   auto bound_seen = Clock::now();  // the last state of the session the agent is bound to
   auto next_display = Clock::now();
-  std::optional<Contribution> answered;  // the last answer, and the configuration it was for
-  Configuration answered_q;
+  std::optional<Contribution> answered;  // the last answer, and the state it was for
+  StateData answered_state;
   // After this long without a state of its running session, the agent follows a new one (a
   // restarted blackboard); before, a foreign session is ignored.
   constexpr auto kSessionSilence = std::chrono::seconds(10);
@@ -152,8 +161,7 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
       continue;
     }
     if (std::find(st.due.begin(), st.due.end(), bound->index) == st.due.end()) continue;
-    if (answered && answered->session_id == st.session_id && answered->tick == st.tick &&
-        answered_q == st.q) {
+    if (answered && same_question(answered_state, st)) {
       // A resumed blackboard asks for its last journaled tick again: the same answer, not a
       // second computation (agents that adapt as they go, like ε_c, would answer differently).
       bus.publish(*answered);
@@ -167,7 +175,7 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
     bound->algorithm->compute(st, c);
     bus.publish(c);
     answered = c;
-    answered_q = st.q;
+    answered_state = st;
     ++local.contributions;
     if (auto message = bound->algorithm->status_message(); message != status.message) {
       status.message = std::move(message);

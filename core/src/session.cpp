@@ -234,7 +234,12 @@ struct Session::Impl {
     const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
     return v ? v : 1;
   }();
-  bool resumed = false;
+  // Resumed from a journal whose session had started (a held one killed before Start starts
+  // over from its set-up).
+  bool continuing = false;
+  // A resumed session takes contributions only once it has published its state again: those
+  // that come before (an agent's last one, kept for late joiners) answered the dead process.
+  bool accept_contributions = true;
 
   explicit Impl(Session& session) : s(session), bb(session.blackboard_) {
     for (const auto& a : bb.agents())
@@ -328,6 +333,7 @@ struct Session::Impl {
 
   void handle(ServerInput& input) {
     if (auto* c = std::get_if<Contribution>(&input)) {
+      if (!accept_contributions) return;
       const auto r = bb.submit(*c);
       if (r.accepted()) {
         if (journal) journal->record_contribution(*c);
@@ -688,11 +694,12 @@ struct Session::Impl {
                             cone_radius};
   }
 
-  // A new journal, or (resume) the database, the loop's state and the results files of the
-  // journal's last committed tick, and the journal reopened to go on after it.
-  void open_journal() {
+  // A new journal, or the journal of the session to resume, taken for writing (a second
+  // writer is refused).
+  void acquire_journal() {
     const auto& file = s.options_.journal;
     if (!s.options_.resume) {
+      if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
       JournalSession js = journal_session(s.scenario_, s.options_.session_id);
       js.scenario_text = s.options_.scenario_text;
       if (!s.options_.scenario_source.empty()) js.scenario_source = s.options_.scenario_source;
@@ -707,50 +714,69 @@ struct Session::Impl {
       if (!last)
         throw JournalError("the journal " + file.string() +
                            " holds no tick yet: start the session afresh instead of resuming it");
-      const JournalTick t = *reader.state_at(*last);
-      bb.restore(t.tick, t.q, t.waypoints);
-      bb.set_deltas(t.delta_pos, t.delta_or);
-      for (const auto& a : t.agents) {
-        bb.set_rate(a.id, a.rate);
-        bb.set_paused(a.id, a.paused);
-        if (const auto i = bb.agent_index(a.id)) reports[*i].rate = a.rate;
-      }
-      row_contributors.clear();
-      for (const auto& id : t.contributors)
-        if (const auto i = bb.agent_index(id)) row_contributors.push_back(*i);
-      result.moves = t.moves;
-      result.resets = t.resets;
-      result.ticks = t.tick;
-      best = t.loop.best;
-      best_tick = t.loop.best_tick;
-      unchanged_since = t.loop.unchanged_since;
-      result.path_collision_ticks = t.loop.path_collision_ticks;
-      result.first_path_collision = t.loop.first_path_collision;
-      result.aspect_held_ticks = t.loop.aspect_held_ticks;
-      result.waypoints_reached = t.loop.waypoints_reached;
-      result.controls_applied = t.loop.controls_applied;
-      result.controls_refused = t.loop.controls_refused;
-      cone_radius = t.loop.cone_radius;
-      // The results files start over from the journal: its trajectory up to the last tick
-      // (whose row is not written again), its events.
-      if (trajectory.is_open()) {
-        trajectory.close();
-        trajectory.open(s.options_.results_dir / "trajectory.csv",
-                        std::ios::binary | std::ios::trunc);
-        reader.export_trajectory(trajectory);
-      }
-      if (events.is_open())
-        for (const auto& e : reader.events(0, t.tick)) {
-          events << e.tick << '\t' << to_string(e.kind) << '\t' << printable(e.agent_id) << '\t'
-                 << printable(e.text);
-          if (!e.issuer.empty()) events << '\t' << printable(e.issuer) << '#' << e.command_id;
-          events << '\n';
-        }
-      log("resuming session " + s.options_.session_id + " at tick " + std::to_string(t.tick) +
-          " from " + file.string());
+      // Its final state is committed before its end: killed in between, it had stopped.
+      if (!reader.state_at(*last)->running)
+        throw JournalError("the session of " + file.string() + " had stopped at tick " +
+                           std::to_string(*last) + ": nothing to resume");
     }
     journal.emplace(Journal::resume(file, s.options_.session_id));
-    resumed = true;
+  }
+
+  // The database, the loop's state and the results files as the journal's last committed tick
+  // has them (the session goes on from there); a held session killed before its Start is set
+  // up again, from its journaled controls' effect, and waits for a Start.
+  void restore_from_journal() {
+    const auto& file = s.options_.journal;
+    const JournalReader reader(file, s.options_.session_id);
+    const JournalTick t = *reader.state_at(*reader.last_tick());
+    bool started_before = !s.options_.hold_for_start;
+    for (const auto& c : reader.controls(0, t.tick))
+      if (c.control.command == ControlCommand::Start && c.applied) started_before = true;
+    bb.restore(t.tick, t.q, t.waypoints);
+    bb.set_deltas(t.delta_pos, t.delta_or);
+    for (const auto& a : t.agents) {
+      bb.set_rate(a.id, a.rate);
+      bb.set_paused(a.id, a.paused);
+      if (const auto i = bb.agent_index(a.id)) reports[*i].rate = a.rate;
+    }
+    result.moves = t.moves;
+    result.resets = t.resets;
+    result.path_collision_ticks = t.loop.path_collision_ticks;
+    result.first_path_collision = t.loop.first_path_collision;
+    result.aspect_held_ticks = t.loop.aspect_held_ticks;
+    result.waypoints_reached = t.loop.waypoints_reached;
+    result.controls_applied = t.loop.controls_applied;
+    result.controls_refused = t.loop.controls_refused;
+    cone_radius = t.loop.cone_radius;
+    if (events.is_open())
+      for (const auto& e : reader.events(0, t.tick)) {
+        events << e.tick << '\t' << to_string(e.kind) << '\t' << printable(e.agent_id) << '\t'
+               << printable(e.text);
+        if (!e.issuer.empty()) events << '\t' << printable(e.issuer) << '#' << e.command_id;
+        events << '\n';
+      }
+    if (!started_before) {
+      log("resuming session " + s.options_.session_id + ", held for its start, from " +
+          file.string());
+      return;  // tick 0 again, from the set-up: its row is written as in a fresh run
+    }
+    for (const auto& id : t.contributors)
+      if (const auto i = bb.agent_index(id)) row_contributors.push_back(*i);
+    result.ticks = t.tick;
+    best = t.loop.best;
+    best_tick = t.loop.best_tick;
+    unchanged_since = t.loop.unchanged_since;
+    // The trajectory up to the last tick, whose row is not written again.
+    if (trajectory.is_open()) {
+      trajectory.close();
+      trajectory.open(s.options_.results_dir / "trajectory.csv",
+                      std::ios::binary | std::ios::trunc);
+      reader.export_trajectory(trajectory);
+    }
+    continuing = true;
+    accept_contributions = false;
+    log("resuming session " + s.options_.session_id + " at tick " + std::to_string(t.tick) +
+        " from " + file.string());
   }
 
   bool all_alive() const {
@@ -782,8 +808,11 @@ struct Session::Impl {
   SessionResult run(const std::atomic<bool>& stop) {
     const Scenario& sc = s.scenario_;
     const auto started = Clock::now();
+    // The journal first: one that cannot be taken (another blackboard writes it, it exists)
+    // must leave the results folder as it is.
+    if (!s.options_.journal.empty()) acquire_journal();
     open_results();
-    if (!s.options_.journal.empty()) open_journal();
+    if (s.options_.resume) restore_from_journal();
 
     const SessionDescription d = describe(sc, s.options_.session_id);
     s.bus_.publish_description(d);
@@ -807,7 +836,7 @@ struct Session::Impl {
       }
       if (!any_alive() && !stop.load() && !stop_now) return finish(StopReason::NoAgents, started);
     }
-    if (s.options_.hold_for_start && !start_requested && !resumed) {
+    if (s.options_.hold_for_start && !start_requested && !continuing) {
       phase = SessionPhase::WaitingForStart;
       publish_status(true);
       // Held, the session is set up: controls apply at once, and the state of tick 0, with
@@ -831,10 +860,10 @@ struct Session::Impl {
     }
     phase = SessionPhase::Running;
     publish_status(true);
-    event(
-        EventKind::SessionStarted, "",
-        "scenario " + sc.name +
-            (resumed ? " resumed at tick " + std::to_string(bb.tick()) + " from its journal" : ""));
+    event(EventKind::SessionStarted, "",
+          "scenario " + sc.name +
+              (continuing ? " resumed at tick " + std::to_string(bb.tick()) + " from its journal"
+                          : ""));
     log("session started");
 
     // While an intermediate target is active, progress is the way to it: a detour the operator
@@ -894,11 +923,11 @@ struct Session::Impl {
     // Row 0 goes out with state 0, after the controls that came before the first tick. A
     // resumed session's rows up to its last tick are in the trajectory already (from the
     // journal), its progress is the journal's.
-    if (!resumed) {
+    if (!continuing) {
       row_contributors.clear();
       row_pending = true;
     }
-    if (auto dist = resumed ? std::nullopt : distance()) {
+    if (auto dist = continuing ? std::nullopt : distance()) {
       std::optional<double> path_length;
       if (sc.collision_free_path && goal_collision)
         path_length = goal_collision->evaluate(bb.configuration()).length;
@@ -906,14 +935,14 @@ struct Session::Impl {
       progress(*dist);
       if (reached(*dist)) return finish(StopReason::TargetReached, started);
     }
-    if (visibility && !resumed && visible()) return finish(StopReason::TargetReached, started);
+    if (visibility && !continuing && visible()) return finish(StopReason::TargetReached, started);
 
     const auto period = to_duration(sc.timing.tick_period);
     first_tick = Clock::now();
     auto tick_start = Clock::now();
     auto last_progress = Clock::now();
     Configuration previous = bb.configuration();
-    if (!resumed) unchanged_since = bb.tick();
+    if (!continuing) unchanged_since = bb.tick();
     while (true) {
       if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
       if (sc.mode == Mode::Lockstep && !any_alive()) {
@@ -952,6 +981,7 @@ struct Session::Impl {
       if (journal) journal->commit_tick(st, bb.agents(), row_contributors, loop_state());
       state_published = Clock::now();
       s.bus_.publish_state(st);
+      accept_contributions = true;
       if (row_pending) {
         write_row(st.tick, row_contributors);
         row_pending = false;

@@ -270,6 +270,27 @@ StateData from_msg(const msg::SceneState& m) {
   return s;
 }
 
+namespace {
+
+using Named = std::vector<std::pair<std::string, double>>;
+
+void fill_diagnostics(const Named& from, std::vector<msg::Diagnostic>& to) {
+  to.resize(from.size());
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    to[i].name(from[i].first);
+    to[i].value(from[i].second);
+  }
+}
+
+Named diagnostics_from(const std::vector<msg::Diagnostic>& from) {
+  Named to;
+  to.reserve(from.size());
+  for (const auto& d : from) to.emplace_back(d.name(), d.value());
+  return to;
+}
+
+}  // namespace
+
 msg::Contribution to_msg(const Contribution& c) {
   msg::Contribution m;
   m.agent_id(c.agent_id);
@@ -281,11 +302,7 @@ msg::Contribution to_msg(const Contribution& c) {
     m.deltas()[i].dof(c.deltas[i].first);
     m.deltas()[i].delta(c.deltas[i].second);
   }
-  m.diagnostics().resize(c.diagnostics.size());
-  for (std::size_t i = 0; i < c.diagnostics.size(); ++i) {
-    m.diagnostics()[i].name(c.diagnostics[i].first);
-    m.diagnostics()[i].value(c.diagnostics[i].second);
-  }
+  fill_diagnostics(c.diagnostics, m.diagnostics());
   fill_waypoints(c.waypoints, m.waypoints());
   return m;
 }
@@ -298,8 +315,7 @@ Contribution from_msg(const msg::Contribution& m) {
   c.actor = m.actor();
   c.deltas.reserve(m.deltas().size());
   for (const auto& d : m.deltas()) c.deltas.emplace_back(d.dof(), d.delta());
-  c.diagnostics.reserve(m.diagnostics().size());
-  for (const auto& d : m.diagnostics()) c.diagnostics.emplace_back(d.name(), d.value());
+  c.diagnostics = diagnostics_from(m.diagnostics());
   c.waypoints = waypoints_from(m.waypoints());
   return c;
 }
@@ -310,11 +326,7 @@ msg::AgentDisplay to_msg(const AgentDisplayData& d) {
   m.session_id(d.session_id);
   m.tick(d.tick);
   m.actor(d.actor);
-  m.diagnostics().resize(d.diagnostics.size());
-  for (std::size_t i = 0; i < d.diagnostics.size(); ++i) {
-    m.diagnostics()[i].name(d.diagnostics[i].first);
-    m.diagnostics()[i].value(d.diagnostics[i].second);
-  }
+  fill_diagnostics(d.diagnostics, m.diagnostics());
   m.lines().resize(d.lines.size());
   for (std::size_t i = 0; i < d.lines.size(); ++i) {
     auto& l = m.lines()[i];
@@ -337,8 +349,7 @@ AgentDisplayData from_msg(const msg::AgentDisplay& m) {
   d.session_id = m.session_id();
   d.tick = m.tick();
   d.actor = m.actor();
-  d.diagnostics.reserve(m.diagnostics().size());
-  for (const auto& x : m.diagnostics()) d.diagnostics.emplace_back(x.name(), x.value());
+  d.diagnostics = diagnostics_from(m.diagnostics());
   // A display only: beyond the bound, the rest is not worth a copy.
   const std::size_t n = std::min(m.lines().size(), kMaxDisplaySegments);
   d.lines.reserve(n);

@@ -720,28 +720,44 @@ DdsControlBus::DdsControlBus(const DdsOptions& options) {
 }
 DdsControlBus::~DdsControlBus() = default;
 
-bool DdsControlBus::connected(Clock::time_point deadline) {
-  // Control is VOLATILE: a command written before the blackboard's reader has matched is lost.
-  // The session status (TRANSIENT_LOCAL) says a blackboard is there; the match says it hears us.
+namespace {
+
+// Control is VOLATILE: a command written before the blackboard's reader has matched is lost.
+// The session status (TRANSIENT_LOCAL) says a blackboard is there; the match says it hears us.
+// The answer comes as an event (VOLATILE too): the event reader must have matched as well.
+// For the control ends of dmu-ctl and the viewer (their Impl: control_writer, event_reader,
+// mutex, status).
+template <class Impl>
+bool control_connected(Impl& impl, Clock::time_point deadline) {
   while (true) {
-    // The answer comes as an event (VOLATILE too): the event reader must have matched as well.
     fdds::PublicationMatchedStatus matched;
-    impl_->control_writer->get_publication_matched_status(matched);
+    impl.control_writer->get_publication_matched_status(matched);
     fdds::SubscriptionMatchedStatus hearing;
-    impl_->event_reader->get_subscription_matched_status(hearing);
+    impl.event_reader->get_subscription_matched_status(hearing);
     {
-      std::lock_guard lock(impl_->mutex);
-      if (matched.current_count > 0 && hearing.current_count > 0 && impl_->status) return true;
+      std::lock_guard lock(impl.mutex);
+      if (matched.current_count > 0 && hearing.current_count > 0 && impl.status) return true;
     }
     if (Clock::now() >= deadline) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
 }
 
-void DdsControlBus::send(const ControlData& c) {
+template <class Impl>
+void send_control(Impl& impl, const ControlData& c) {
   auto m = to_msg(c);
-  if (!impl_->control_writer->write(&m))
+  if (!impl.control_writer->write(&m))
     throw std::runtime_error("cannot publish the control command");
+}
+
+}  // namespace
+
+bool DdsControlBus::connected(Clock::time_point deadline) {
+  return control_connected(*impl_, deadline);
+}
+
+void DdsControlBus::send(const ControlData& c) {
+  send_control(*impl_, c);
 }
 
 std::optional<SessionStatusData> DdsControlBus::status(Clock::time_point deadline) {
@@ -866,24 +882,11 @@ DdsViewerBus::DdsViewerBus(const DdsOptions& options) {
 DdsViewerBus::~DdsViewerBus() = default;
 
 bool DdsViewerBus::connected(Clock::time_point deadline) {
-  while (true) {
-    fdds::PublicationMatchedStatus matched;
-    impl_->control_writer->get_publication_matched_status(matched);
-    fdds::SubscriptionMatchedStatus hearing;
-    impl_->event_reader->get_subscription_matched_status(hearing);
-    {
-      std::lock_guard lock(impl_->mutex);
-      if (matched.current_count > 0 && hearing.current_count > 0 && impl_->status) return true;
-    }
-    if (Clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  return control_connected(*impl_, deadline);
 }
 
 void DdsViewerBus::send(const ControlData& c) {
-  auto m = to_msg(c);
-  if (!impl_->control_writer->write(&m))
-    throw std::runtime_error("cannot publish the control command");
+  send_control(*impl_, c);
 }
 
 std::optional<SessionStatusData> DdsViewerBus::status(Clock::time_point deadline) {

@@ -39,12 +39,19 @@ class Hosts : public test::ProcessTest {
  protected:
   void SetUp() override {
     ProcessTest::SetUp();
-    if (geteuid() != 0) GTEST_SKIP() << "needs root to make network namespaces";
+    // Where hosts can be made (CI: as root) deploy/run-tests.sh sets DMU_REQUIRE_NETNS, and a
+    // failure to make them fails the test instead of skipping it.
+    required_ = std::getenv("DMU_REQUIRE_NETNS") != nullptr;
+    if (geteuid() != 0) {
+      if (required_) FAIL() << "DMU_REQUIRE_NETNS is set but the tests do not run as root";
+      GTEST_SKIP() << "needs root to make network namespaces";
+    }
     prefix_ = "dmuf" + std::to_string(domain_);
     net_ = domain_;  // 10.77.NET.0/24: one test network per DDS domain lease
   }
   void TearDown() override {
     if (up_) script({"down", prefix_});
+    for (const auto& p : other_prefixes_) script({"down", p});
     ProcessTest::TearDown();
   }
 
@@ -56,8 +63,10 @@ class Hosts : public test::ProcessTest {
   void make_hosts(int n, bool multicast = true) {
     std::vector<std::string> args = {"up", prefix_, std::to_string(n), std::to_string(net_)};
     if (!multicast) args.push_back("--no-multicast");
-    if (script(args) != 0)
+    if (script(args) != 0) {
+      if (required_) FAIL() << "cannot make network namespaces: " << read_file(dir_ / "netns.log");
       GTEST_SKIP() << "cannot make network namespaces: " << read_file(dir_ / "netns.log");
+    }
     up_ = true;
   }
   std::string address(int host) const {
@@ -99,6 +108,8 @@ class Hosts : public test::ProcessTest {
   std::string prefix_;
   int net_ = 0;
   bool up_ = false;
+  bool required_ = false;
+  std::vector<std::string> other_prefixes_;  // hosts a script under test makes
   fs::path profile_;
   int blackboards_ = 0;
 };
@@ -272,12 +283,11 @@ TEST_F(Hosts, AFourHostSessionThroughEveryFaultEndsWithTheVerdictOfACleanOne) {
 // hosts replaying their recordings, each driving its own actor, the automatic agents on a
 // third, the blackboard on a fourth — ends as it does on one host, trajectory and all.
 TEST_F(Hosts, TheCooperativeSessionOverFourHostsIsTheOneHostSession) {
+  other_prefixes_.push_back("dmum" + std::to_string(net_));  // run-multihost.sh's
   Process run({"/bin/bash", DMU_DEPLOY_DIR "/run-multihost.sh", "--compare", "--net",
                std::to_string(net_), "--out", (dir_ / "multihost").string()},
               dir_ / "run-multihost.log", env());
   const auto code = run.wait_exit(180s);
-  if (code == 1 && run.output().find("needs root") != std::string::npos)
-    GTEST_SKIP() << run.output();
   EXPECT_EQ(code, 0) << run.output();
   EXPECT_NE(run.output().find("the trajectories over 4 hosts and on one are identical"),
             std::string::npos)

@@ -48,9 +48,9 @@ TEST_F(AgentKills, TwentyKillsOverEveryKindAndTheTrapCheckStillSucceeds) {
         std::vector<std::string>{DMU_AGENT_EXE, a.kind, "--id", a.id, "--quiet"},
         dir_ / (a.id + "-" + std::to_string(a.generation++) + ".log"), env());
   };
-  // Realtime at 10 ticks a second: the check takes ~16 s undisturbed, time for 20 kills.
+  // Realtime at ~7 ticks a second: the check takes ~24 s undisturbed, time for 20 kills.
   Process bb({DMU_BLACKBOARD_EXE, "--builtin", "trap-visibility", "--mode", "realtime",
-              "--tick-period", "0.1", "--results", (dir_ / "run").string()},
+              "--tick-period", "0.15", "--results", (dir_ / "run").string()},
              dir_ / "blackboard.log", env());
   for (auto& a : agents) start(a);
   for (auto& a : agents)
@@ -140,10 +140,11 @@ TEST_F(AgentKills, AKilledOperatorBridgeStopsDrivingAtOnce) {
   };
   for (auto until = Clock::now() + 30s; Clock::now() < until && last_tick() < 100;)
     std::this_thread::sleep_for(5ms);
+  const std::uint64_t before_kill = last_tick();  // it has seen this state, or is about to
   op.kill(SIGKILL);
   const auto killed = Clock::now();
-  const std::uint64_t killed_at = last_tick();  // the newest state it can have seen, or one more
-  ASSERT_GE(killed_at, 100u) << bb.output();
+  const std::uint64_t killed_at = last_tick();  // the newest state it can have seen
+  ASSERT_GE(before_kill, 100u) << bb.output();
   ASSERT_TRUE(bb.wait_output("agent 'operator' lost", 10s)) << bb.output();
   const double detect = std::chrono::duration<double>(Clock::now() - killed).count();
   EXPECT_LT(detect, 3.0);
@@ -161,7 +162,7 @@ TEST_F(AgentKills, AKilledOperatorBridgeStopsDrivingAtOnce) {
         t->contributors.end())
       last_driven = k - 1;
   }
-  EXPECT_GE(last_driven + 5, killed_at);  // it drove until it was killed
+  EXPECT_GE(last_driven + 5, before_kill);  // it drove until it was killed
   EXPECT_LE(last_driven, killed_at + 1) << "the operator's effect outlived its process";
   test::record_fault({"SIGKILL of the operator bridge while it drives", 1, !HasFailure(), detect,
                       std::nullopt,

@@ -3,6 +3,7 @@
 // trajectory of an uninterrupted one, byte for byte, and the journal must hold every tick once.
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <chrono>
 #include <fstream>
@@ -180,6 +181,61 @@ TEST_F(BlackboardResume, ResumeRefusesWhatItCannotResume) {
       {"--resume", (dir_ / "done" / "journal.db").string(), "--mode", "realtime"}, "both.log");
   EXPECT_EQ(both->wait_exit(20s), 1);
   EXPECT_NE(both->output().find("from the journal"), std::string::npos) << both->output();
+}
+
+// A held session killed before its Start is set up again and waits for the Start; the trap
+// check then runs as a fresh one would.
+TEST_F(BlackboardResume, AHeldSessionKilledBeforeItsStartWaitsForItAgain) {
+  const auto journal = dir_ / "held" / "journal.db";
+  auto procs = agents({{"attraction", "attraction"},
+                       {"repulsion", "repulsion"},
+                       {"head", "cone"},
+                       {"visibility", "visual"}},
+                      "held");
+  {
+    auto bb = blackboard(
+        {"--builtin", "trap-visibility", "--hold", "--results", (dir_ / "held").string()},
+        "held-1.log");
+    ASSERT_TRUE(bb->wait_output("waiting for a start command", 30s)) << bb->output();
+    bb->kill(SIGKILL);
+    ASSERT_EQ(bb->wait_exit(10s), 128 + SIGKILL);
+  }
+  auto resumed = blackboard({"--resume", journal.string()}, "held-2.log");
+  ASSERT_TRUE(resumed->wait_output("waiting for a start command", 30s)) << resumed->output();
+  EXPECT_NE(resumed->output().find("held for its start"), std::string::npos) << resumed->output();
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(resumed->output().find("session started"), std::string::npos)
+      << "it started without a Start: " << resumed->output();
+  Process start({DMU_CTL_EXE, "--timeout", "15", "start"}, dir_ / "start.log", env());
+  EXPECT_EQ(start.wait_exit(30s), 0) << start.output();
+  EXPECT_EQ(resumed->wait_exit(60s), 0) << resumed->output();
+  EXPECT_NE(resumed->output().find("view:    target visible"), std::string::npos);
+  expect_complete(journal, "target reached");
+}
+
+// Killed between its final state and its end, a session had stopped: nothing to resume.
+TEST_F(BlackboardResume, ASessionThatHadStoppedIsNotResumed) {
+  auto bb = blackboard(
+      {"--builtin", "planar-mobile", "--quiet", "--results", (dir_ / "done").string()}, "done.log");
+  auto procs = agents({{"attraction", "attraction"}, {"constant", "drift"}}, "done");
+  ASSERT_TRUE(bb->wait_exit(60s));
+  // The journal as a kill between the two commits leaves it: the final state, no end.
+  const auto file = dir_ / "done" / "journal.db";
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+    char* error = nullptr;
+    const int rc = sqlite3_exec(db,
+                                "UPDATE session SET result = NULL, exit_code = NULL, "
+                                "end_tick = NULL, ended_unix_ns = NULL",
+                                nullptr, nullptr, &error);
+    EXPECT_EQ(rc, SQLITE_OK) << (error ? error : "");
+    sqlite3_free(error);
+    sqlite3_close(db);
+  }
+  auto again = blackboard({"--resume", file.string()}, "again.log");
+  EXPECT_EQ(again->wait_exit(20s), 1);
+  EXPECT_NE(again->output().find("had stopped at tick"), std::string::npos) << again->output();
 }
 
 }  // namespace
