@@ -488,6 +488,35 @@ class DescriptionAssembler {
     std::erase_if(chunks_,
                   [&](const msg::GeometryChunk& c) { return c.session_id() != m.session_id(); });
   }
+  // A listener's share: when `reader` is the description's or the geometry's, takes its
+  // samples (each under `mutex`) and puts the description in `complete_into` once it is whole.
+  // False for any other reader.
+  bool take(fdds::DataReader* reader, fdds::DataReader* descriptions, fdds::DataReader* chunks,
+            std::mutex& mutex, std::optional<SessionDescription>& complete_into) {
+    auto settle = [&] {
+      if (auto d = complete()) complete_into = std::move(d);
+    };
+    if (reader == descriptions) {
+      take_all<msg::SceneDescription>(reader,
+                                      [&](const msg::SceneDescription& m, const fdds::SampleInfo&) {
+                                        std::lock_guard lock(mutex);
+                                        on_description(m);
+                                        settle();
+                                      });
+      return true;
+    }
+    if (reader == chunks) {
+      take_all<msg::GeometryChunk>(reader,
+                                   [&](const msg::GeometryChunk& c, const fdds::SampleInfo&) {
+                                     std::lock_guard lock(mutex);
+                                     on_chunk(c);
+                                     settle();
+                                   });
+      return true;
+    }
+    return false;
+  }
+
   void on_chunk(const msg::GeometryChunk& c) {
     if (pending_ && c.session_id() != pending_->session_id()) return;  // another session's
     chunks_.push_back(c);
@@ -592,21 +621,8 @@ struct DdsAgentBus::Impl : fdds::DataReaderListener {
   }
 
   void on_data_available(fdds::DataReader* reader) override {
-    if (reader == description_reader) {
-      take_all<msg::SceneDescription>(reader,
-                                      [&](const msg::SceneDescription& m, const fdds::SampleInfo&) {
-                                        std::lock_guard lock(mutex);
-                                        assembler.on_description(m);
-                                        if (auto d = assembler.complete())
-                                          description = std::move(d);
-                                      });
-    } else if (reader == geometry_reader) {
-      take_all<msg::GeometryChunk>(reader,
-                                   [&](const msg::GeometryChunk& c, const fdds::SampleInfo&) {
-                                     std::lock_guard lock(mutex);
-                                     assembler.on_chunk(c);
-                                     if (auto d = assembler.complete()) description = std::move(d);
-                                   });
+    if (assembler.take(reader, description_reader, geometry_reader, mutex, description)) {
+      // the description and its geometry, taken
     } else if (reader == state_reader) {
       take_all<msg::SceneState>(reader, [&](const msg::SceneState& m, const fdds::SampleInfo&) {
         auto s = from_msg(m);
@@ -816,22 +832,8 @@ struct DdsViewerBus::Impl : fdds::DataReaderListener {
   }
 
   void on_data_available(fdds::DataReader* reader) override {
-    if (reader == description_reader) {
-      take_all<msg::SceneDescription>(reader,
-                                      [&](const msg::SceneDescription& m, const fdds::SampleInfo&) {
-                                        std::lock_guard lock(mutex);
-                                        assembler.on_description(m);
-                                        if (auto d = assembler.complete())
-                                          pending.description = std::move(d);
-                                      });
-    } else if (reader == geometry_reader) {
-      take_all<msg::GeometryChunk>(reader,
-                                   [&](const msg::GeometryChunk& c, const fdds::SampleInfo&) {
-                                     std::lock_guard lock(mutex);
-                                     assembler.on_chunk(c);
-                                     if (auto d = assembler.complete())
-                                       pending.description = std::move(d);
-                                   });
+    if (assembler.take(reader, description_reader, geometry_reader, mutex, pending.description)) {
+      // the description and its geometry, taken
     } else if (reader == state_reader) {
       take_all<msg::SceneState>(reader, [&](const msg::SceneState& m, const fdds::SampleInfo&) {
         auto st = from_msg(m);
