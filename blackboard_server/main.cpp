@@ -50,8 +50,9 @@ int main(int argc, char** argv) {
       "stops on target reached, max ticks or stall. Without a scenario file it runs the\n"
       "built-in trap-visibility scenario (--builtin names another).\n\n"
       "Exit codes: 0 target reached, 1 error, 2 stall (local minimum), 3 max ticks without\n"
-      "reaching the goal, 4 no agent joined, 5 stopped by request, 6 goal reached but its\n"
-      "path collided (goal.collision_free_path)."};
+      "reaching the goal, 4 no agent joined, 5 stopped by request, 6 target reached but\n"
+      "along a path that collided (at a tick or between ticks) or stood on nothing: no success\n"
+      "(the scenario's allow_path_collisions keeps the paper's criterion)."};
   std::string scenario_file;
   dmu::dds::CliOptions dds_cli;
   std::string results;

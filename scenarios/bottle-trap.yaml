@@ -44,7 +44,7 @@ actors:
 targets:
   - {name: above-trap, position: [0, 0.85, 0.80]}
   - {name: seat, position: [0, 0.85, 0.10]}
-goal: {actor: bottle, target: seat, tolerance: 0.03, collision_free_path: true}
+goal: {actor: bottle, target: seat, tolerance: 0.03}
 agents:
   - {id: carry, kind: attraction, actor: bottle, dofs: [x, y, z], rate: 3,
      params: {target: seat, via: [above-trap]}}

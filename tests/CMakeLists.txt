@@ -20,7 +20,8 @@ add_executable(dmu_unit_tests
   unit/test_visibility.cpp
   unit/test_display.cpp
   unit/test_agent_runtime.cpp
-  unit/test_journal.cpp)
+  unit/test_journal.cpp
+  unit/test_path_check.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")

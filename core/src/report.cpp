@@ -551,6 +551,65 @@ void configuration_json(JsonWriter& j, const Actor& actor, const std::vector<dou
   j.end_object();
 }
 
+// The whole path's judgement (path_check.hpp), as report.json gives it.
+void path_json(JsonWriter& j, const Scenario& scenario, const PathReport& p) {
+  j.key("path");
+  j.begin_object();
+  j.field("collision_free", p.collision_free());
+  j.integer_field("colliding_ticks", static_cast<std::int64_t>(p.colliding_ticks));
+  j.key("first_collision_tick");
+  p.first_collision ? j.integer(static_cast<std::int64_t>(*p.first_collision)) : j.null();
+  j.key("last_collision_tick");
+  p.last_collision ? j.integer(static_cast<std::int64_t>(*p.last_collision)) : j.null();
+  j.field("deepest_m", p.deepest);
+  j.key("bodies");
+  j.begin_inline_array();
+  if (p.first_collision) {
+    j.string(p.deepest_body_a);
+    j.string(p.deepest_body_b);
+  }
+  j.end_array();
+  j.integer_field("ticks_judged", static_cast<std::int64_t>(p.ticks));
+  j.integer_field("evaluations", static_cast<std::int64_t>(p.evaluations));
+  j.field("resolution_m", p.resolution);
+  j.integer_field("jumps", static_cast<std::int64_t>(p.jumps));
+  j.field("allow_path_collisions", scenario.allow_path_collisions);
+  j.key("support");
+  if (scenario.supports.empty()) {
+    j.null();
+  } else {
+    j.begin_object();
+    j.field("supported", p.supported());
+    j.integer_field("unsupported_ticks", static_cast<std::int64_t>(p.unsupported_ticks));
+    j.key("first_unsupported_tick");
+    p.first_unsupported ? j.integer(static_cast<std::int64_t>(*p.first_unsupported)) : j.null();
+    j.field("link", p.unsupported_link);
+    j.end_object();
+  }
+  j.end_object();
+}
+
+// The verdict table's rows about the whole path.
+std::string path_rows(const Scenario& scenario, const SessionResult& result,
+                      std::optional<double> collision_max) {
+  const PathReport& p = result.path;
+  std::string h =
+      "<tr><td>path, every tick and between ticks</td>" +
+      yes_no_cell(p.collision_free() || scenario.allow_path_collisions,
+                  p.collision_free() ? "collision-free" : "collided (allowed)", "collided") +
+      "<td>" + html_escape(path_text(p));
+  if (collision_max && *collision_max > 0)
+    h += "; largest collision-line length " + metres_text(*collision_max);
+  if (scenario.allow_path_collisions && !p.collision_free())
+    h += "; allow_path_collisions: the paper's criterion, collisions on the way do not count";
+  h += "</td></tr>\n";
+  if (!scenario.supports.empty())
+    h += "<tr><td>stance on its supports</td>" +
+         yes_no_cell(p.supported(), "supported", "on nothing") + "<td>" +
+         html_escape(support_text(p)) + "</td></tr>\n";
+  return h;
+}
+
 }  // namespace
 
 std::string_view to_string(IsoClass c) {
@@ -698,9 +757,11 @@ void run_fields(JsonWriter& j, const Scenario& scenario, const SessionResult& re
   j.field("scenario", scenario.name);
   j.field("result", to_string(result.reason));
   j.integer_field("exit_code", exit_code(scenario, result));
+  j.field("success", succeeded(scenario, result));
   j.integer_field("ticks", static_cast<std::int64_t>(result.ticks));
   j.field("wall_seconds", result.wall_seconds);
   j.integer_field("samples", static_cast<std::int64_t>(samples));
+  path_json(j, scenario, result.path);
 }
 
 std::string report_json(const Scenario& scenario, const SessionResult& result,
@@ -858,13 +919,19 @@ std::string report_html(const Scenario& scenario, const SessionResult& result,
   const Actor& actor = scenario.model.actors[ai];
   const auto& q = result.final_configuration[ai];
   const auto& verdict = result.visibility;
+  const bool path_valid = result.path.valid() || scenario.allow_path_collisions;
   const std::string verdict_text =
-      !verdict     ? "no verdict"
-      : task.reach ? (verdict->success()   ? "target visible and reached"
-                      : verdict->visible() ? "target visible, NOT reached"
-                                           : "target NOT visible")
-                   : (verdict->visible() ? "target visible" : "target NOT visible");
-  const std::string verdict_class = !verdict ? "none" : verdict->success() ? "ok" : "bad";
+      (!verdict     ? "no verdict"
+       : task.reach ? (verdict->success()   ? "target visible and reached"
+                       : verdict->visible() ? "target visible, NOT reached"
+                                            : "target NOT visible")
+                    : (verdict->visible() ? "target visible" : "target NOT visible")) +
+      std::string(verdict && verdict->success() && !path_valid
+                      ? ", but NOT a success: the path is not valid"
+                      : "");
+  const std::string verdict_class = !verdict                           ? "none"
+                                    : verdict->success() && path_valid ? "ok"
+                                                                       : "bad";
   const auto target_index = scenario.model.target_index(task.target);
   const Target* target = target_index ? &scenario.model.targets[*target_index] : nullptr;
 
@@ -905,6 +972,7 @@ std::string report_html(const Scenario& scenario, const SessionResult& result,
          "</td></tr>\n";
     h += "<tr><td>blocked by</td>" + yes_no_cell(v.blockers.empty(), "nothing", blockers) +
          "<td></td></tr>\n";
+    h += path_rows(scenario, result, std::nullopt);
     if (task.reach)
       h += "<tr><td>" + html_escape(task.reach->link) + " at " + html_escape(task.reach->target) +
            "</td>" + yes_no_cell(v.reached, "reached", "not reached") + "<td>" +
@@ -1075,7 +1143,7 @@ struct GoalFigures {
   const Actor* actor = nullptr;    // the goal's
   const Target* target = nullptr;  // null when the model has no such target
   bool reached = false;
-  bool path_checked = false, path_collision_free = false;
+  bool path_collision_free = false, path_supported = true;
   bool final_colliding = false;
   std::vector<DofRef> beyond_limits, at_limit;
   std::optional<double> distance_start, distance_min, collision_max;
@@ -1089,8 +1157,8 @@ GoalFigures goal_figures(const Scenario& scenario, const SessionResult& result,
   if (const auto t = scenario.model.target_index(f.goal->target))
     f.target = &scenario.model.targets[*t];
   f.reached = result.reason == StopReason::TargetReached;
-  f.path_checked = scenario.collision_free_path;
-  f.path_collision_free = result.path_collision_ticks == 0;
+  f.path_collision_free = result.path.collision_free();
+  f.path_supported = result.path.supported();
   f.final_colliding =
       result.collision_length && (*result.collision_length > 0.0 || result.crossing_pairs > 0);
   for (std::size_t a = 0; a < scenario.model.actors.size(); ++a) {
@@ -1164,17 +1232,7 @@ std::string goal_json(const Scenario& scenario, const SessionResult& result,
   j.field("reached", f.reached);
   j.field("start_distance_m", f.distance_start);
   j.field("closest_distance_m", f.distance_min);
-  j.key("path");
-  j.begin_object();
-  j.field("checked", f.path_checked);
-  j.key("collision_free");
-  f.path_checked ? j.boolean(f.path_collision_free) : j.null();
-  j.integer_field("collision_ticks", static_cast<std::int64_t>(result.path_collision_ticks));
-  j.key("first_collision_tick");
-  result.first_path_collision ? j.integer(static_cast<std::int64_t>(*result.first_path_collision))
-                              : j.null();
   j.field("max_collision_length_m", f.collision_max);
-  j.end_object();
   j.end_object();
 
   // The goal actor against everything else at the end; null when it has no geometry.
@@ -1210,10 +1268,10 @@ std::string goal_json(const Scenario& scenario, const SessionResult& result,
 }
 
 std::string path_collision_text(const SessionResult& result) {
-  std::string text = "the path collided at " + std::to_string(result.path_collision_ticks) +
-                     (result.path_collision_ticks == 1 ? " tick" : " ticks");
-  if (result.first_path_collision)
-    text += ", first at tick " + std::to_string(*result.first_path_collision);
+  std::string text;
+  if (!result.path.collision_free()) text = "the path " + path_text(result.path);
+  if (!result.path.supported())
+    text += (text.empty() ? "" : "; ") + std::string("the stance ") + support_text(result.path);
   return text;
 }
 
@@ -1228,11 +1286,14 @@ std::string dof_refs_text(const SceneModel& model, const std::vector<DofRef>& re
 std::string goal_html(const Scenario& scenario, const SessionResult& result,
                       const std::vector<GoalSample>& samples, const GoalFigures& f) {
   const Goal& goal = *f.goal;
-  const bool path_collided = f.path_checked && !f.path_collision_free;
-  const bool success = f.reached && !path_collided;
+  const bool path_collided = !f.path_collision_free || !f.path_supported;
+  const bool success = succeeded(scenario, result);
   std::string verdict_text;
   if (success)
-    verdict_text = f.path_checked ? "target reached along a collision-free path" : "target reached";
+    verdict_text =
+        path_collided
+            ? "target reached (allow_path_collisions: " + path_collision_text(result) + ")"
+            : "target reached along a collision-free path";
   else if (!f.reached)
     verdict_text = "target NOT reached" + (path_collided ? "; " + path_collision_text(result) : "");
   else
@@ -1253,16 +1314,7 @@ std::string goal_html(const Scenario& scenario, const SessionResult& result,
        yes_no_cell(f.reached, "reached", "not reached") + "<td>distance " +
        (result.goal_distance ? metres_text(*result.goal_distance) : "n/a") + ", tolerance " +
        metres_text(goal.tolerance) + "</td></tr>\n";
-  h += "<tr><td>path</td>";
-  if (f.path_checked)
-    h += yes_no_cell(f.path_collision_free, "collision-free at every tick", "collided") + "<td>" +
-         (f.path_collision_free ? "" : html_escape(path_collision_text(result))) +
-         (f.collision_max ? std::string(f.path_collision_free ? "" : "; ") +
-                                "largest collision-line length " + metres_text(*f.collision_max)
-                          : "") +
-         "</td></tr>\n";
-  else
-    h += "<td>not checked</td><td>goal.collision_free_path is off</td></tr>\n";
+  h += path_rows(scenario, result, f.collision_max);
   h += "<tr><td>" + html_escape(goal.actor) + " against the scene at the end</td>";
   if (result.collision_length)
     h += yes_no_cell(!f.final_colliding, "no collision", "collides") +
@@ -1326,7 +1378,6 @@ std::string goal_html(const Scenario& scenario, const SessionResult& result,
       line_plot("Distance of " + goal.actor + " to " + goal.target, "distance (m)",
                 tick_series(samples, [](const GoalSample& s) { return std::optional(s.distance); }),
                 {{goal.tolerance, "tolerance"}}, kBlue);
-  // Only with goal.collision_free_path does the session measure it at every tick.
   const bool has_collision = std::any_of(samples.begin(), samples.end(),
                                          [](const GoalSample& s) { return s.collision_length; });
   if (has_collision)

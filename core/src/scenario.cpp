@@ -118,7 +118,7 @@ class Parser {
     only_keys(root,
               {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period",
                "agent_timeout", "startup_timeout", "stop", "actors", "targets", "goal", "agents",
-               "environment", "task", "waypoints"},
+               "environment", "task", "waypoints", "allow_path_collisions", "path_resolution"},
               "the scenario");
     Scenario s;
     s.source = source_;
@@ -149,6 +149,11 @@ class Parser {
       s.timing.agent_timeout = positive(root["agent_timeout"], "agent_timeout");
     if (root["startup_timeout"])
       s.timing.startup_timeout = positive(root["startup_timeout"], "startup_timeout");
+    if (root["allow_path_collisions"])
+      s.allow_path_collisions = flag(root["allow_path_collisions"], "allow_path_collisions");
+    s.path_resolution = root["path_resolution"]
+                            ? positive(root["path_resolution"], "path_resolution")
+                            : s.delta_pos / 4.0;
     if (const auto stop = root["stop"]) {
       only_keys(stop, {"max_ticks", "stall_ticks", "stall_epsilon"}, "stop");
       if (stop["max_ticks"]) s.stop.max_ticks = count(stop["max_ticks"], "stop.max_ticks", 1);
@@ -290,9 +295,12 @@ class Parser {
     }
 
     if (const auto g = root["goal"]) {
-      only_keys(g, {"actor", "target", "tolerance", "collision_free_path"}, "goal");
       if (g["collision_free_path"])
-        s.collision_free_path = flag(g["collision_free_path"], "goal collision_free_path");
+        fail(g["collision_free_path"],
+             "goal collision_free_path is gone: every task's path is judged at every tick and "
+             "between ticks; remove the key (allow_path_collisions: true at the top level keeps "
+             "the paper's behaviour, for replaying its figures)");
+      only_keys(g, {"actor", "target", "tolerance"}, "goal");
       Goal goal;
       goal.actor = text(require(g, "actor", "goal"), "goal actor");
       goal.target = text(require(g, "target", "goal"), "goal target");
@@ -557,7 +565,8 @@ class Parser {
   }
 
   void parse_actor(const YAML::Node& a, Scenario& s) const {
-    only_keys(a, {"name", "dofs", "start", "geometry", "urdf", "keep_aspect"}, "an actor");
+    only_keys(a, {"name", "dofs", "start", "geometry", "urdf", "keep_aspect", "support"},
+              "an actor");
     Actor actor;
     actor.name = identifier(require(a, "name", "an actor"), "actor name");
     if (s.model.actor_index(actor.name)) fail(a, "two actors named '" + actor.name + "'");
@@ -651,6 +660,29 @@ class Parser {
         guard.dofs.push_back(*di);
       }
       s.aspect_guards.push_back(std::move(guard));
+    }
+    if (const auto sp = a["support"]) {
+      only_keys(sp, {"links", "tolerance"}, "support");
+      if (!actor.kinematics) fail(sp, "support needs an actor with a urdf (links to stand on)");
+      SupportSpec spec;
+      spec.actor = actor.name;
+      const YAML::Node links = require(sp, "links", "support");
+      if (!links.IsSequence() || links.size() == 0)
+        fail(links, "support links must be a non-empty list of links (the feet, or the knees)");
+      for (const auto& ln : links) {
+        const std::string link = text(ln, "support link");
+        if (!actor.kinematics->link_index(link))
+          fail(ln, "support: actor '" + actor.name + "' has no link '" + link + "'");
+        bool has_body = false;
+        for (const auto& b : s.model.bodies)
+          has_body = has_body || (b.actor == actor.name && b.link == link);
+        if (!has_body)
+          fail(ln, "support: link '" + link + "' of actor '" + actor.name +
+                       "' has no collision shape to stand on");
+        spec.links.push_back(link);
+      }
+      if (sp["tolerance"]) spec.tolerance = positive(sp["tolerance"], "support tolerance");
+      s.supports.push_back(std::move(spec));
     }
     s.model.actors.push_back(std::move(actor));
     s.start.push_back(std::move(q));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <map>
 
 #include "dmu/core/kinematics.hpp"
@@ -80,6 +81,17 @@ ActorCollision::ActorCollision(const SceneModel& model, std::size_t actor)
         for (const Body* b : obstacle_bodies[i]) all = all && (names(a, b) || names(b, a));
       allowed_[i * parts_.size() + p] = all;
     }
+  levers_.resize(model.actors.size());
+  for (std::size_t a = 0; a < model.actors.size(); ++a) {
+    std::vector<const Mesh*> meshes;
+    std::vector<std::size_t> frames;
+    for (const Body& body : model.bodies)
+      if (body.actor == model.actors[a].name) {
+        meshes.push_back(body.mesh.get());
+        frames.push_back(frame_of(model.actors[a], body));
+      }
+    if (!meshes.empty()) levers_[a] = levers_of(model.actors[a], meshes, frames);
+  }
   if (!parts_.empty()) {
     std::vector<double> neutral(actors_[actor].dofs.size(), 0.0);
     std::vector<Eigen::Isometry3d> frames;
@@ -147,6 +159,212 @@ std::vector<ContactSegment> ActorCollision::contact_lines(const Configuration& q
     }
   }
   return lines;
+}
+
+ActorCollision::Levers ActorCollision::levers_of(const Actor& actor,
+                                                 const std::vector<const Mesh*>& meshes,
+                                                 const std::vector<std::size_t>& frames) {
+  Levers levers;
+  levers.per_dof.assign(actor.dofs.size(), 0.0);
+  const std::size_t root = actor.root_dof_count();
+  // The farthest a body's point can be from a joint's frame origin (or the root's) whatever the
+  // joints between: the offsets of the joints on the way, the prismatic joints' full travel,
+  // and the mesh's radius about its link frame.
+  auto farthest_below = [&](std::optional<std::size_t> joint) {
+    double far = 0.0;
+    for (std::size_t m = 0; m < meshes.size(); ++m) {
+      double r = meshes[m]->radius();
+      bool below = !joint;
+      if (actor.kinematics) {
+        const KinematicModel& kin = *actor.kinematics;
+        for (auto j = kin.links()[frames[m]].parent_joint; j;
+             j = kin.links()[kin.joints()[*j].parent_link].parent_joint) {
+          if (joint && *j == *joint) {
+            below = true;
+            break;
+          }
+          const KinematicJoint& kj = kin.joints()[*j];
+          r += kj.origin.translation().norm();
+          if (kj.type == JointType::Prismatic)
+            r += std::max(std::abs(kj.lower), std::abs(kj.upper));
+        }
+      }
+      if (below) far = std::max(far, r);
+    }
+    return far;
+  };
+  const double root_far = farthest_below(std::nullopt);
+  for (std::size_t d = 0; d < root; ++d)
+    levers.per_dof[d] = actor.dofs[d].kind == DofKind::Translational ? 1.0 : root_far;
+  if (actor.kinematics) {
+    const KinematicModel& kin = *actor.kinematics;
+    for (std::size_t j = 0; j < kin.joints().size(); ++j) {
+      const KinematicJoint& kj = kin.joints()[j];
+      if (!kj.dof) continue;
+      levers.per_dof[root + *kj.dof] =
+          kj.type == JointType::Prismatic ? 1.0 : farthest_below(std::optional<std::size_t>(j));
+    }
+  }
+  return levers;
+}
+
+double ActorCollision::bound(const Actor& actor, const Levers& levers,
+                             const std::vector<double>& q0, const std::vector<double>& q1) {
+  if (levers.per_dof.empty()) return 0.0;
+  double b = 0.0;
+  for (std::size_t d = 0; d < actor.dofs.size(); ++d) {
+    const double delta = actor.dofs[d].continuous ? wrap_angle(q1[d] - q0[d]) : q1[d] - q0[d];
+    b += std::abs(delta) * levers.per_dof[d];
+  }
+  return b;
+}
+
+double ActorCollision::motion_bound(const std::vector<double>& q0,
+                                    const std::vector<double>& q1) const {
+  return bound(actors_[actor_], levers_[actor_], q0, q1);
+}
+
+namespace {
+
+// The point of triangle (a, b, c) closest to p (Ericson, Real-Time Collision Detection 5.1.5).
+Eigen::Vector3d closest_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+// The deepest of triangle t's vertices behind triangle u's plane, as its distance to u.
+double behind(const std::array<Eigen::Vector3d, 3>& t, const std::array<Eigen::Vector3d, 3>& u) {
+  const Eigen::Vector3d n = (u[1] - u[0]).cross(u[2] - u[0]);
+  if (!(n.norm() > 0)) return 0.0;
+  double deepest = 0.0;
+  for (const auto& v : t)
+    if ((v - u[0]).dot(n) < 0)
+      deepest = std::max(deepest, (v - closest_on_triangle(v, u[0], u[1], u[2])).norm());
+  return deepest;
+}
+
+std::array<Eigen::Vector3d, 3> posed_triangle(const Mesh& m, std::uint32_t t,
+                                              const Eigen::Isometry3d& pose) {
+  const auto& i = m.triangles[t];
+  return {pose * m.vertices[i[0]], pose * m.vertices[i[1]], pose * m.vertices[i[2]]};
+}
+
+}  // namespace
+
+double ActorCollision::depth(const Configuration& q, int* body_a, int* body_b) const {
+  double deepest = 0.0;
+  if (parts_.empty()) return deepest;
+  std::vector<Eigen::Isometry3d> frames;
+  frame_poses(actors_[actor_], q[actor_], frames);
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    const Obstacle& o = obstacles_[i];
+    const Eigen::Isometry3d opose = obstacle_pose(o, q);
+    for (std::size_t p = 0; p < parts_.size(); ++p) {
+      if (allowed(p, i)) continue;
+      const Part& part = parts_[p];
+      const auto r = collision_length(part.model, frames[part.frame], o.model, opose, true);
+      for (const auto& s : r.segments) {
+        if (s.kind != ContactKind::Crossing) continue;
+        const auto ta = posed_triangle(part.model.mesh(), s.triangle_a, frames[part.frame]);
+        const auto tb = posed_triangle(o.model.mesh(), s.triangle_b, opose);
+        const double d = std::min(behind(ta, tb), behind(tb, ta));
+        if (d > deepest || (body_a && *body_a < 0)) {
+          deepest = std::max(deepest, d);
+          if (body_a) *body_a = part.bodies.body_of(s.triangle_a);
+          if (body_b) *body_b = o.bodies.body_of(s.triangle_b);
+        }
+      }
+    }
+  }
+  return deepest;
+}
+
+SweepResult ActorCollision::sweep(const Configuration& q0, const Configuration& q1,
+                                  double resolution, bool all) const {
+  assert(resolution > 0);
+  SweepResult out;
+  if (parts_.empty()) return out;
+  std::vector<double> moved(actors_.size(), 0.0);
+  double others = 0.0;
+  for (std::size_t a = 0; a < actors_.size(); ++a) {
+    moved[a] = bound(actors_[a], levers_[a], q0[a], q1[a]);
+    if (a != actor_) others = std::max(others, moved[a]);
+  }
+  out.bound = moved[actor_];
+  const double relative = moved[actor_] + others;
+  const auto steps =
+      static_cast<std::size_t>(std::max(1.0, std::ceil(relative / resolution - 1e-9)));
+  // One traversal per part and obstacle for the whole motion.
+  std::vector<Eigen::Isometry3d> frames;
+  frame_poses(actors_[actor_], q0[actor_], frames);
+  std::vector<std::vector<TrianglePair>> pairs(parts_.size() * obstacles_.size());
+  bool any = false;
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    const Obstacle& o = obstacles_[i];
+    const double margin =
+        moved[actor_] + (o.actor ? moved[*o.actor] : 0.0) + 1e-9 * (1.0 + relative);
+    for (std::size_t p = 0; p < parts_.size(); ++p) {
+      if (allowed(p, i)) continue;
+      find_candidate_pairs(parts_[p].model, frames[parts_[p].frame], o.model, obstacle_pose(o, q0),
+                           margin, pairs[i * parts_.size() + p]);
+      any = any || !pairs[i * parts_.size() + p].empty();
+    }
+  }
+  Configuration q = q1;
+  for (std::size_t k = 1; k <= steps; ++k) {
+    ++out.evaluations;
+    if (!any) continue;  // nothing comes near on the whole way
+    const double s = static_cast<double>(k) / static_cast<double>(steps);
+    for (std::size_t a = 0; a < actors_.size(); ++a)
+      for (std::size_t d = 0; d < actors_[a].dofs.size(); ++d) {
+        const double delta =
+            actors_[a].dofs[d].continuous ? wrap_angle(q1[a][d] - q0[a][d]) : q1[a][d] - q0[a][d];
+        q[a][d] = k == steps ? q1[a][d] : q0[a][d] + s * delta;
+      }
+    frame_poses(actors_[actor_], q[actor_], frames);
+    bool crossing = false;
+    for (std::size_t i = 0; i < obstacles_.size() && !crossing; ++i) {
+      const Eigen::Isometry3d opose = obstacle_pose(obstacles_[i], q);
+      for (std::size_t p = 0; p < parts_.size() && !crossing; ++p) {
+        const auto& candidates = pairs[i * parts_.size() + p];
+        if (candidates.empty()) continue;
+        crossing = evaluate_pairs(parts_[p].model, frames[parts_[p].frame], obstacles_[i].model,
+                                  opose, candidates)
+                       .colliding();
+      }
+    }
+    if (!crossing) continue;
+    if (!out.colliding) {
+      out.colliding = true;
+      out.first = s;
+    }
+    int a = -1, b = -1;
+    const double d = depth(q, &a, &b);
+    if (d >= out.depth || out.body_a < 0) {
+      out.depth = std::max(out.depth, d);
+      out.body_a = a;
+      out.body_b = b;
+    }
+    if (!all) break;
+  }
+  return out;
 }
 
 double ActorCollision::default_step(std::size_t dof) const {

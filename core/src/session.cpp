@@ -125,10 +125,40 @@ SessionDescription describe(const Scenario& scenario, const std::string& session
   return d;
 }
 
+std::string path_text(const PathReport& p) {
+  std::ostringstream os;
+  if (p.collision_free() && p.evaluations == 0) return "no actor has a body: nothing can collide";
+  if (p.collision_free()) {
+    os << "collision-free at every tick and between ticks (" << p.ticks << " ticks, "
+       << p.evaluations << " configurations, at most " << p.resolution * 1000
+       << " mm of motion apart)";
+    return os.str();
+  }
+  os << "collided on the way: " << p.colliding_ticks
+     << (p.colliding_ticks == 1 ? " tick" : " ticks") << " from tick " << *p.first_collision
+     << " to " << *p.last_collision << ", deepest " << std::fixed << std::setprecision(1)
+     << p.deepest * 1000 << " mm, bodies " << p.deepest_body_a << " x " << p.deepest_body_b;
+  return os.str();
+}
+
+std::string support_text(const PathReport& p) {
+  if (p.supported()) return "stance supported at every tick";
+  std::ostringstream os;
+  os << p.unsupported_actor << " stands on nothing at " << p.unsupported_ticks
+     << (p.unsupported_ticks == 1 ? " tick" : " ticks") << " from tick " << *p.first_unsupported
+     << " to " << *p.last_unsupported << " (" << p.unsupported_link << " first)";
+  return os.str();
+}
+
+bool succeeded(const Scenario& scenario, const SessionResult& result) {
+  return result.reason == StopReason::TargetReached &&
+         (scenario.allow_path_collisions || result.path.valid());
+}
+
 int exit_code(const Scenario& scenario, const SessionResult& result) {
   switch (result.reason) {
     case StopReason::TargetReached:
-      return result.path_collision_ticks > 0 ? 6 : 0;
+      return succeeded(scenario, result) ? 0 : 6;
     case StopReason::MaxTicks:
       return scenario.goal || scenario.visibility ? 3 : 0;
     case StopReason::Stall:
@@ -210,6 +240,11 @@ struct Session::Impl {
   std::optional<ActorCollision> goal_collision;
   std::optional<VisibilityCheck> visibility;
   std::size_t collision_actor = 0;
+  // The whole path: judged tick by tick once the next state is out (off the critical path).
+  std::optional<PathMonitor> path;
+  std::optional<std::uint64_t> path_judged;  // the last tick judged
+  std::uint64_t path_moves = 0;              // result.moves at that tick
+  bool path_restart = false;                 // a reset: the path starts over
   Clock::time_point state_published{};
   std::vector<float> latencies_us;  // a sample per accepted contribution
   // A visibility task's view at every tick, for the report; ε_c as the agents last reported it.
@@ -603,8 +638,7 @@ struct Session::Impl {
         ++result.moves;
         ++result.resets;
         // The path starts over from the start: what it hit before the reset is not its.
-        result.path_collision_ticks = 0;
-        result.first_path_collision.reset();
+        path_restart = true;
         return "reset to the start configuration" +
                std::string(sc.waypoints.empty() ? "" : " and the scenario's intermediate targets");
       case ControlCommand::Start:
@@ -685,8 +719,8 @@ struct Session::Impl {
     return SessionLoopState{best,
                             best_tick,
                             unchanged_since,
-                            result.path_collision_ticks,
-                            result.first_path_collision,
+                            result.path.colliding_ticks,
+                            result.path.first_collision,
                             result.aspect_held_ticks,
                             result.waypoints_reached,
                             result.controls_applied,
@@ -741,8 +775,6 @@ struct Session::Impl {
     }
     result.moves = t.moves;
     result.resets = t.resets;
-    result.path_collision_ticks = t.loop.path_collision_ticks;
-    result.first_path_collision = t.loop.first_path_collision;
     result.aspect_held_ticks = t.loop.aspect_held_ticks;
     result.waypoints_reached = t.loop.waypoints_reached;
     result.controls_applied = t.loop.controls_applied;
@@ -895,6 +927,8 @@ struct Session::Impl {
       }
       goal_collision.reset();
     }
+    path.emplace(bb.model(), sc.supports, sc.path_resolution);
+    if (continuing) replay_path();
     if (sc.visibility) {
       visibility.emplace(bb.model(), *sc.visibility);
       const Actor& actor = bb.model().actors[*bb.model().actor_index(sc.visibility->actor)];
@@ -929,8 +963,7 @@ struct Session::Impl {
     }
     if (auto dist = continuing ? std::nullopt : distance()) {
       std::optional<double> path_length;
-      if (sc.collision_free_path && goal_collision)
-        path_length = goal_collision->evaluate(bb.configuration()).length;
+      if (goal_collision) path_length = goal_collision->evaluate(bb.configuration()).length;
       record_goal(*dist, path_length);
       progress(*dist);
       if (reached(*dist)) return finish(StopReason::TargetReached, started);
@@ -986,6 +1019,7 @@ struct Session::Impl {
         write_row(st.tick, row_contributors);
         row_pending = false;
       }
+      judge_path();
       if (sc.mode == Mode::Lockstep) {
         const auto deadline = Clock::now() + to_duration(sc.timing.agent_timeout);
         auto all_answered = [&] {
@@ -1067,19 +1101,8 @@ struct Session::Impl {
 
       const auto dist = distance();
       std::optional<double> path_length;
-      if (sc.collision_free_path && goal_collision)
-        path_length = goal_collision->evaluate(bb.configuration()).length;
+      if (dist && goal_collision) path_length = goal_collision->evaluate(bb.configuration()).length;
       if (dist) record_goal(*dist, path_length);
-      if (path_length && *path_length > 0.0) {
-        if (result.path_collision_ticks++ == 0) {
-          result.first_path_collision = bb.tick();
-          const std::string text = "tick " + std::to_string(bb.tick()) + ": '" +
-                                   bb.model().actors[collision_actor].name +
-                                   "' collides: the path is no longer collision-free";
-          log("  " + text);
-          event(EventKind::PathCollision, "", text);
-        }
-      }
       if (visibility) {
         if (visible()) return finish(StopReason::TargetReached, started);
         if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
@@ -1105,6 +1128,63 @@ struct Session::Impl {
         log(os.str());
       }
     }
+  }
+
+  // Judges the path up to the current tick (once per tick): continuous from the last judged
+  // one, or starting over after a control moved an actor (a jump) or a reset.
+  void judge_path() {
+    if (!path || path_judged == bb.tick()) return;
+    const std::uint64_t collided = result.path.colliding_ticks;
+    const std::uint64_t unsupported = result.path.unsupported_ticks;
+    if (path_restart) {
+      path.emplace(bb.model(), s.scenario_.supports, s.scenario_.path_resolution);
+      path_restart = false;
+    }
+    if (!path_judged || result.moves != path_moves)
+      path->begin(bb.tick(), bb.configuration());
+    else
+      path->advance(bb.tick(), bb.configuration());
+    path_judged = bb.tick();
+    path_moves = result.moves;
+    result.path = path->report();
+    if (collided == 0 && result.path.colliding_ticks > 0) {
+      const std::string text = "tick " + std::to_string(bb.tick()) + ": '" +
+                               result.path.deepest_actor + "' collides (" +
+                               result.path.deepest_body_a + " x " + result.path.deepest_body_b +
+                               "): the path is no longer collision-free";
+      log("  " + text);
+      event(EventKind::PathCollision, "", text);
+    }
+    if (unsupported == 0 && result.path.unsupported_ticks > 0) {
+      const std::string text = "tick " + std::to_string(bb.tick()) + ": '" +
+                               result.path.unsupported_actor + "' stands on nothing (" +
+                               result.path.unsupported_link + ")";
+      log("  " + text);
+      event(EventKind::PathCollision, "", text);
+    }
+  }
+
+  // A resumed session's path up to its last journaled tick, judged again from the journal's
+  // states (the same states give the same judgement).
+  void replay_path() {
+    const JournalReader reader(s.options_.journal, s.options_.session_id);
+    std::uint64_t moves = 0, resets = 0;
+    for (std::uint64_t k = 0; k <= bb.tick(); ++k) {
+      const auto t = reader.state_at(k);
+      if (!t) continue;
+      if (t->resets != resets) {
+        path.emplace(bb.model(), s.scenario_.supports, s.scenario_.path_resolution);
+        resets = t->resets;
+      }
+      if (!path_judged || t->moves != moves)
+        path->begin(k, t->q);
+      else
+        path->advance(k, t->q);
+      moves = t->moves;
+      path_judged = k;
+    }
+    path_moves = moves;
+    result.path = path->report();
   }
 
   void record_goal(double distance, std::optional<double> collision_length) {
@@ -1143,6 +1223,7 @@ struct Session::Impl {
       write_row(bb.tick(), row_contributors);
       row_pending = false;
     }
+    judge_path();
     result.reason = reason;
     result.ticks = bb.tick();
     if (s.scenario_.goal)
@@ -1244,8 +1325,31 @@ struct Session::Impl {
     if (result.collision_length)
       out << "collision_length: " << *result.collision_length << "\n"
           << "crossing_pairs: " << result.crossing_pairs << "\n";
-    if (s.scenario_.collision_free_path)
-      out << "path_collision_ticks: " << result.path_collision_ticks << "\n";
+    const PathReport& path = result.path;
+    out << "success: " << (succeeded(s.scenario_, result) ? "true" : "false") << "\n"
+        << "path:\n"
+        << "  collision_free: " << (path.collision_free() ? "true" : "false") << "\n"
+        << "  colliding_ticks: " << path.colliding_ticks << "\n";
+    if (path.first_collision)
+      out << "  first_tick: " << *path.first_collision << "\n"
+          << "  last_tick: " << *path.last_collision << "\n"
+          << "  deepest_mm: " << path.deepest * 1000 << "\n"
+          << "  actor: " << path.deepest_actor << "\n"
+          << "  bodies: [" << path.deepest_body_a << ", " << path.deepest_body_b << "]\n";
+    out << "  ticks_judged: " << path.ticks << "\n"
+        << "  evaluations: " << path.evaluations << "\n"
+        << "  resolution: " << path.resolution << "\n"
+        << "  jumps: " << path.jumps << "\n"
+        << "  allow_path_collisions: " << (s.scenario_.allow_path_collisions ? "true" : "false")
+        << "\n";
+    if (!s.scenario_.supports.empty()) {
+      out << "support:\n  ok: " << (path.supported() ? "true" : "false") << "\n"
+          << "  unsupported_ticks: " << path.unsupported_ticks << "\n";
+      if (path.first_unsupported)
+        out << "  first_tick: " << *path.first_unsupported << "\n"
+            << "  last_tick: " << *path.last_unsupported << "\n"
+            << "  link: " << path.unsupported_actor << "." << path.unsupported_link << "\n";
+    }
     if (!s.scenario_.aspect_guards.empty())
       out << "aspect_held_ticks: " << result.aspect_held_ticks << "\n";
     out << "moves_by_control: " << result.moves << "\n"
@@ -1289,17 +1393,17 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
   if (r.goal_distance && scenario.goal)
     os << " (distance to '" << scenario.goal->target << "' " << std::setprecision(4)
        << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m)";
+  if (r.reason == StopReason::TargetReached && !succeeded(scenario, r))
+    os << ", but NOT a success: the path is not valid";
   os << "\n";
-  if (scenario.collision_free_path) {
-    if (r.moves > 0)
-      os << "path:    moved by a control " << r.moves
-         << " times (dmu-ctl move/reset): not one continuous path\n";
-    if (r.path_collision_ticks == 0)
-      os << "path:    collision-free at every tick\n";
-    else
-      os << "path:    NOT collision-free: the goal actor collided at " << r.path_collision_ticks
-         << " ticks, first at tick " << *r.first_path_collision << "\n";
-  }
+  os << "path:    " << path_text(r.path) << "\n";
+  if (r.moves > 0)
+    os << "         moved by a control " << r.moves
+       << " times (dmu-ctl move/reset): judged in pieces, not one continuous path\n";
+  if (scenario.allow_path_collisions && !r.path.collision_free())
+    os << "         allow_path_collisions: the path's collisions do not count against the verdict "
+          "(the paper's criterion)\n";
+  if (!scenario.supports.empty()) os << "support: " << support_text(r.path) << "\n";
   if (r.visibility) {
     const auto& v = *r.visibility;
     os << "view:    " << (v.visible() ? "target visible" : "target NOT visible") << " (segment "

@@ -108,7 +108,8 @@ TEST_F(Processes, TheBottleIsCarriedThroughTheTrapAsProcesses) {
   EXPECT_NE(out.find("path:    collision-free at every tick"), std::string::npos) << out;
   EXPECT_EQ(out.find("not alive"), std::string::npos) << out;
   const std::string summary = read_file(dir_ / "run" / "summary.yaml");
-  EXPECT_NE(summary.find("path_collision_ticks: 0"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("  collision_free: true\n  colliding_ticks: 0\n"), std::string::npos)
+      << summary;
 }
 
 // The built-in scenario: a planar mobile, an attraction agent and a drift agent in three processes.

@@ -537,7 +537,7 @@ actors:
     start: {slide: 0.25}
 targets:
   - {name: slot, position: [1, 1, 0.2]}
-goal: {actor: part, target: slot, tolerance: 0.05, collision_free_path: true}
+goal: {actor: part, target: slot, tolerance: 0.05}
 agents:
   - {id: pull, kind: attraction, actor: part, dofs: [x, y]}
 )";
@@ -577,8 +577,18 @@ class GoalReport : public ReportFolder {
     r.final_configuration = s_.start;
     r.final_configuration[0] = {1, 0.99, 0.2, 0.0};
     r.final_configuration[1][0] = elbow_deg * kDeg;
-    r.path_collision_ticks = path_collisions;
-    if (path_collisions > 0) r.first_path_collision = 2;
+    r.path.ticks = 5;
+    r.path.evaluations = 40;
+    r.path.resolution = 0.0025;
+    r.path.colliding_ticks = path_collisions;
+    if (path_collisions > 0) {
+      r.path.first_collision = 2;
+      r.path.last_collision = 1 + path_collisions;
+      r.path.deepest = 0.012;
+      r.path.deepest_actor = "part";
+      r.path.deepest_body_a = "part-body";
+      r.path.deepest_body_b = "wall";
+    }
     return r;
   }
 
@@ -611,10 +621,11 @@ TEST_F(GoalReport, AReachedCleanRunWritesTheThreeFiles) {
                                R"("tolerance_m": 0.05)",
                                R"("distance_m": 0.01)",
                                R"("reached": true)",
-                               R"("checked": true)",
+                               R"("success": true)",
                                R"("collision_free": true)",
-                               R"("collision_ticks": 0)",
+                               R"("colliding_ticks": 0)",
                                R"("first_collision_tick": null)",
+                               R"("evaluations": 40)",
                                R"("colliding": false)",
                                R"("crossing_pairs": 0)",
                                R"("joints_within_limits": true)",
@@ -660,10 +671,12 @@ TEST_F(GoalReport, ACollidedPathAndAJointOverItsLimitAreFailures) {
   const std::string json = read(dir_ / "report.json");
   EXPECT_TRUE(JsonSyntax::valid(json)) << json;
   for (const char* expected :
-       {R"("exit_code": 6)", R"("reached": true)", R"("collision_free": false)",
-        R"("collision_ticks": 2)", R"("first_collision_tick": 2)",
-        R"("max_collision_length_m": 0.125)", R"("joints_within_limits": false)",
-        R"("joints_at_limit": [])", R"("aspect_held_ticks": 7)"})
+       {R"("exit_code": 6)", R"("success": false)", R"("reached": true)",
+        R"("collision_free": false)", R"("colliding_ticks": 2)", R"("first_collision_tick": 2)",
+        R"("last_collision_tick": 3)", R"("deepest_m": 0.012)",
+        R"("bodies": ["part-body", "wall"])", R"("max_collision_length_m": 0.125)",
+        R"("joints_within_limits": false)", R"("joints_at_limit": [])",
+        R"("aspect_held_ticks": 7)"})
     EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
   const auto elbow = json.find(R"("dof": "elbow")");
   ASSERT_NE(elbow, std::string::npos);
@@ -672,9 +685,10 @@ TEST_F(GoalReport, ACollidedPathAndAJointOverItsLimitAreFailures) {
   EXPECT_NEAR(json_number(json, "elbow_deg"), 95.0, 1e-9);
 
   const std::string html = read(dir_ / "report.html");
-  EXPECT_NE(html.find("verdict bad\">target reached, but the path collided at 2 ticks, first at "
-                      "tick 2"),
-            std::string::npos);
+  EXPECT_NE(html.find("verdict bad\">target reached, but the path collided on the way: 2 ticks "
+                      "from tick 2 to 3, deepest 12.0 mm, bodies part-body x wall"),
+            std::string::npos)
+      << html;
   EXPECT_EQ(html.find("collision-free path"), std::string::npos);
   EXPECT_NE(html.find("beyond a limit"), std::string::npos);
   EXPECT_NE(html.find("arm.elbow"), std::string::npos);
@@ -682,8 +696,7 @@ TEST_F(GoalReport, ACollidedPathAndAJointOverItsLimitAreFailures) {
   EXPECT_EQ(count(html, "<svg"), 4u);
 }
 
-TEST_F(GoalReport, AnUnreachedGoalWithoutPathCheck) {
-  s_.collision_free_path = false;
+TEST_F(GoalReport, AnUnreachedGoalWithoutCollisionSamples) {
   write_goal_report(dir_, s_, result(StopReason::MaxTicks, 0, 0), samples(3, false));
 
   // Every row: tick, distance, an empty collision length, x, y, z.
@@ -698,14 +711,14 @@ TEST_F(GoalReport, AnUnreachedGoalWithoutPathCheck) {
 
   const std::string json = read(dir_ / "report.json");
   EXPECT_TRUE(JsonSyntax::valid(json)) << json;
-  for (const char* expected : {R"("exit_code": 3)", R"("reached": false)", R"("checked": false)",
-                               R"("collision_free": null)", R"("max_collision_length_m": null)",
+  for (const char* expected : {R"("exit_code": 3)", R"("reached": false)", R"("success": false)",
+                               R"("collision_free": true)", R"("max_collision_length_m": null)",
                                R"("joints_within_limits": true)"})
     EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
 
   const std::string html = read(dir_ / "report.html");
   EXPECT_NE(html.find("verdict bad\">target NOT reached<"), std::string::npos);
-  EXPECT_NE(html.find("not checked"), std::string::npos);
+  EXPECT_NE(html.find("collision-free at every tick and between ticks"), std::string::npos);
   EXPECT_EQ(count(html, "<svg"), 3u);  // no collision length measured: no plot of it
 }
 

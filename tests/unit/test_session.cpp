@@ -200,15 +200,17 @@ TEST(Session, StallIsReportedAsLocalMinimum) {
 namespace dmu {
 namespace {
 
-// goal.collision_free_path: a mobile pulled straight through a wall reaches its target, but the
-// run says the path collided (exit 6), and when nothing is in the way it does not.
-TEST(Session, ACollisionOnTheWayIsReportedWhenThePathMustBeFree) {
-  auto scenario = [](const std::string& wall) {
+// Every path is judged: a mobile pulled straight through a wall reaches its target, but the run
+// says the path collided on the way (exit 6, no success) although nothing collides at the end;
+// when nothing is in the way it does not; allow_path_collisions keeps the paper's verdict.
+TEST(Session, ACollisionOnTheWayIsReportedAndIsNoSuccess) {
+  auto scenario = [](const std::string& wall, bool allow) {
     return parse_scenario(R"(name: through
 delta_pos: 0.02
 delta_or: 1
 stop: {max_ticks: 500}
-environment:
+)" + std::string(allow ? "allow_path_collisions: true\n" : "") +
+                              R"(environment:
 )" + wall + R"(
 actors:
   - name: box
@@ -219,31 +221,63 @@ actors:
       - {name: box-body, box: {size: [0.2, 0.2, 0.2]}}
 targets:
   - {name: far, position: [2, 0]}
-goal: {actor: box, target: far, tolerance: 0.03, collision_free_path: true}
+goal: {actor: box, target: far, tolerance: 0.03}
 agents:
   - {id: pull, kind: attraction, actor: box, dofs: [x, y]}
 )",
                           "through.yaml");
   };
-  for (const bool blocked : {true, false}) {
-    const Scenario s =
-        scenario(blocked ? "  - {name: wall, box: {size: [0.05, 2, 1]}, pose: {xyz: [1, 0, 0]}}"
-                         : "  - {name: wall, box: {size: [0.05, 2, 1]}, pose: {xyz: [1, 3, 0]}}");
-    InProcessBus bus;
-    InProcessBus::Server server(bus);
-    Session session(s, server, options(blocked ? "blocked" : "clear"));
-    AgentThread a(bus, "pull", "attraction");
-    std::atomic<bool> stop{false};
-    const SessionResult r = session.run(stop);
-    EXPECT_EQ(r.reason, StopReason::TargetReached);
-    if (blocked) {
-      EXPECT_GT(r.path_collision_ticks, 0u);
-      ASSERT_TRUE(r.first_path_collision);
-      EXPECT_EQ(exit_code(s, r), 6);
-    } else {
-      EXPECT_EQ(r.path_collision_ticks, 0u);
-      EXPECT_EQ(exit_code(s, r), 0);
+  for (const bool blocked : {true, false})
+    for (const bool allow : {false, true}) {
+      const Scenario s =
+          scenario(blocked ? "  - {name: wall, box: {size: [0.05, 2, 1]}, pose: {xyz: [1, 0, 0]}}"
+                           : "  - {name: wall, box: {size: [0.05, 2, 1]}, pose: {xyz: [1, 3, 0]}}",
+                   allow);
+      InProcessBus bus;
+      InProcessBus::Server server(bus);
+      Session session(s, server, options(blocked ? "blocked" : "clear"));
+      AgentThread a(bus, "pull", "attraction");
+      std::atomic<bool> stop{false};
+      const SessionResult r = session.run(stop);
+      EXPECT_EQ(r.reason, StopReason::TargetReached);
+      EXPECT_EQ(r.path.ticks, r.ticks + 1);  // tick 0 and every tick after it
+      if (blocked) {
+        // The box (0.2 m, from x = 0, 0.02 m a tick) crosses the wall's faces (x in [0.975,
+        // 1.025]) from x = 0.875 to 1.125: ticks 44 to 56, the first one on its way from 43.
+        EXPECT_EQ(r.path.colliding_ticks, 13u);
+        ASSERT_TRUE(r.path.first_collision);
+        EXPECT_EQ(*r.path.first_collision, 44u);
+        EXPECT_EQ(*r.path.last_collision, 56u);
+        EXPECT_EQ(r.path.deepest_body_a, "box-body");
+        EXPECT_EQ(r.path.deepest_body_b, "wall");
+        EXPECT_GT(r.path.deepest, 0.02);
+        EXPECT_EQ(exit_code(s, r), allow ? 0 : 6);
+        EXPECT_EQ(succeeded(s, r), allow);
+        EXPECT_NE(path_text(r.path).find("collided on the way"), std::string::npos);
+      } else {
+        EXPECT_TRUE(r.path.collision_free());
+        EXPECT_EQ(exit_code(s, r), 0);
+      }
     }
+}
+
+TEST(Session, TheRemovedCollisionFreePathKeyIsRefusedWithWhatToDo) {
+  try {
+    parse_scenario(R"(name: old
+delta_pos: 0.02
+delta_or: 1
+actors:
+  - name: box
+    dofs: [{name: x, type: translational, lower: -5, upper: 5}]
+targets: [{name: far, position: [2, 0]}]
+goal: {actor: box, target: far, tolerance: 0.03, collision_free_path: true}
+agents: [{id: pull, kind: attraction, actor: box, dofs: [x]}]
+)",
+                   "old.yaml");
+    FAIL() << "accepted";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("old.yaml:8:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("allow_path_collisions"), std::string::npos) << e.what();
   }
 }
 

@@ -14,6 +14,7 @@
 
 #include "dmu/core/blackboard.hpp"
 #include "dmu/core/model.hpp"
+#include "dmu/core/path_check.hpp"
 
 namespace dmu {
 
@@ -91,9 +92,13 @@ struct Scenario {
   Configuration start;
   std::vector<AgentSpec> agents;
   std::optional<Goal> goal;
-  // goal.collision_free_path: the goal counts only if its actor collided at no tick on the way
-  // (checked by the blackboard every tick).
-  bool collision_free_path = false;
+  // Every path is judged (path_check.hpp): every actor at every tick and between ticks, at
+  // most path_resolution metres of motion of any point apart (default delta_pos / 4). A task
+  // whose path collided, or whose stance lost its support, is no success — unless
+  // allow_path_collisions, the paper's own criterion, kept for replaying its figures.
+  bool allow_path_collisions = false;
+  double path_resolution = 0.0025;
+  std::vector<SupportSpec> supports;  // actors[].support
   std::optional<VisibilityTask> visibility;
   std::vector<AspectGuard> aspect_guards;  // actors[].keep_aspect
   // Intermediate targets the database starts with (and goes back to on a reset): kept by the

@@ -38,6 +38,19 @@ class BodyRanges {
   std::vector<std::pair<std::uint32_t, int>> ranges_;  // ascending first triangles
 };
 
+// What a sweep found along a straight motion (ActorCollision::sweep).
+struct SweepResult {
+  // Whether the actor's surfaces cross anything at some evaluated configuration in (q0, q1].
+  bool colliding = false;
+  double first = 1.0;           // the interpolation parameter of the first crossing
+  std::size_t evaluations = 0;  // configurations evaluated, q1 included
+  double bound = 0.0;           // how far a point of the actor's bodies can move, metres
+  // At the evaluated configuration that crossed deepest: the depth estimate (depth()) and the
+  // two bodies (indices into SceneModel::bodies).
+  double depth = 0.0;
+  int body_a = -1, body_b = -1;
+};
+
 // Reused between calls so that a gradient allocates nothing once warm.
 struct CollisionWorkspace {
   std::vector<std::vector<TrianglePair>> pairs;  // per obstacle
@@ -68,6 +81,25 @@ class ActorCollision {
   CollisionGradient gradient(const Configuration& q, const std::vector<std::size_t>& dofs,
                              const std::vector<double>& steps, CollisionWorkspace& ws) const;
 
+  // The straight motion from q0 to q1 in joint space (every actor's DOFs, continuous angles the
+  // short way, as the blackboard moves them), evaluated so that no point of any body moves more
+  // than `resolution` between two evaluated configurations: ceil(bound / resolution) of them,
+  // q1 last. One traversal per part and obstacle collects every triangle pair the whole motion
+  // can bring together (the margin is the motion bound of both sides); the sub-steps test only
+  // those. Stops at the first crossing unless `all` (then the deepest crossing is kept).
+  SweepResult sweep(const Configuration& q0, const Configuration& q1, double resolution,
+                    bool all = false) const;
+
+  // An upper bound of how far any point of the actor's bodies moves along the straight motion
+  // from q0 to q1 (translations, plus each rotation's angle times the lever arm it turns).
+  double motion_bound(const std::vector<double>& q0, const std::vector<double>& q1) const;
+
+  // How deep the surfaces cross at q: over the crossing triangle pairs, the larger depth of one
+  // triangle's vertices behind the other's plane (the smaller of the two sides, each vertex
+  // measured as its distance to the other triangle). An estimate in metres, 0 when nothing
+  // crosses; the bodies of the deepest pair.
+  double depth(const Configuration& q, int* body_a = nullptr, int* body_b = nullptr) const;
+
   // Default finite-difference steps: 1/1000 of the actor's size for translations, the
   // rotation that moves its farthest point by as much for rotations.
   double default_step(std::size_t dof) const;
@@ -90,6 +122,17 @@ class ActorCollision {
   Eigen::Isometry3d obstacle_pose(const Obstacle& o, const Configuration& q) const;
   // Largest distance of a point of the actor from its root origin, at q.
   double reach(const std::vector<Eigen::Isometry3d>& frames) const;
+  // Motion bound of any actor's frame-hung part (per actor, computed from the model).
+  struct Levers {
+    // Per DOF of the actor: the most a point of any of its bodies can move per unit of that DOF
+    // (1 for a translation; the lever arm for a rotation).
+    std::vector<double> per_dof;
+  };
+  static Levers levers_of(const Actor& actor, const std::vector<const Mesh*>& meshes,
+                          const std::vector<std::size_t>& frames);
+  std::vector<Levers> levers_;  // per actor of the model (empty for actors without bodies)
+  static double bound(const Actor& actor, const Levers& levers, const std::vector<double>& q0,
+                      const std::vector<double>& q1);
 
   std::vector<Actor> actors_;  // a copy: the model this was built from may move
   std::size_t actor_;

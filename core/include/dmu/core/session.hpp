@@ -12,6 +12,7 @@
 
 #include "dmu/core/blackboard.hpp"
 #include "dmu/core/bus.hpp"
+#include "dmu/core/path_check.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/visibility.hpp"
 
@@ -73,9 +74,8 @@ struct SessionResult {
   std::array<std::uint64_t, kRefusalCount> refusals{};
   std::uint64_t accepted = 0;
   std::uint64_t aspect_held_ticks = 0;  // ticks where a chain's joints were held (keep_aspect)
-  // With goal.collision_free_path: the ticks at which the goal actor collided, and the first.
-  std::uint64_t path_collision_ticks = 0;
-  std::optional<std::uint64_t> first_path_collision;
+  // The whole path, every actor, at every tick and between ticks (path_check.hpp).
+  PathReport path;
   std::uint64_t waypoints_reached = 0;
   std::uint64_t controls_applied = 0;
   std::uint64_t controls_refused = 0;
@@ -85,8 +85,16 @@ struct SessionResult {
 
 // Process exit code for a result: 0 target reached (or, without a goal, max ticks),
 // 2 stall (local minimum), 3 max ticks without reaching the goal, 4 no agent, 5 stopped,
-// 6 target reached but the path collided (goal.collision_free_path).
+// 6 target reached but along a path that collided or lost its support (no success unless the
+// scenario says allow_path_collisions).
 int exit_code(const Scenario& scenario, const SessionResult& result);
+// Whether the result is a success: the target reached along a valid path (or, with
+// allow_path_collisions, reached at all).
+bool succeeded(const Scenario& scenario, const SessionResult& result);
+// The verdict's path and support lines: "collision-free at every tick and between ticks (...)"
+// or "collided on the way: N ticks from tick a to b, deepest d mm, bodies A x B".
+std::string path_text(const PathReport& path);
+std::string support_text(const PathReport& path);
 
 class Session {
  public:
