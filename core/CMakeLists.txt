@@ -31,6 +31,7 @@ add_library(dmu_core STATIC
   src/geometry.cpp
   src/collision.cpp
   src/scene_collision.cpp
+  src/scene_clearance.cpp
   src/ompl_import.cpp
   src/kinematics.cpp
   src/report.cpp

@@ -9,6 +9,7 @@ add_executable(dmu_unit_tests
   unit/test_control.cpp
   unit/test_geometry.cpp
   unit/test_collision.cpp
+  unit/test_scene_clearance.cpp
   unit/test_repulsion.cpp
   unit/test_kinematics.cpp
   unit/test_head.cpp
