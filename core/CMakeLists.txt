@@ -32,6 +32,7 @@ add_library(dmu_core STATIC
   src/collision.cpp
   src/scene_collision.cpp
   src/path_check.cpp
+  src/scene_clearance.cpp
   src/ompl_import.cpp
   src/kinematics.cpp
   src/report.cpp
