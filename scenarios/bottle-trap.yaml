@@ -28,6 +28,7 @@ actors:
     # Holding the bottle in front of the chest.
     start: {x: 0, y: -0.4, theta: 0, left_shoulder_flexion: 40, right_shoulder_flexion: 40,
             left_elbow: 60, right_elbow: 60}
+    support: {links: [left_foot, right_foot], tolerance: 0.01}  # on the floor at every tick
   - name: bottle
     dofs:
       - {name: x, type: translational, lower: -1.5, upper: 1.5}

@@ -2,6 +2,7 @@
 
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "dmu/core/collision.hpp"
@@ -45,10 +46,20 @@ PathMonitor::PathMonitor(const SceneModel& model, std::vector<SupportSpec> suppo
     : actors_(model.actors), resolution_(resolution) {
   assert(resolution > 0);
   report_.resolution = resolution;
-  for (const auto& b : model.bodies) body_names_.push_back(b.name);
+  for (const auto& b : model.bodies) {
+    body_names_.push_back(b.name);
+    static_body_.push_back(b.actor.empty());
+    bool support = false;
+    for (const auto& spec : supports)
+      for (const auto& link : spec.links)
+        support = support || (b.actor == spec.actor && b.link == link);
+    support_body_.push_back(support);
+  }
   for (std::size_t a = 0; a < model.actors.size(); ++a) {
     ActorCollision c(model, a);
-    if (c.has_geometry()) collisions_.emplace_back(a, std::move(c));
+    if (!c.has_geometry()) continue;
+    collisions_.emplace_back(a, std::move(c));
+    clearances_.emplace_back(a, ActorClearance(model, a));
   }
   Mesh statics;
   for (const auto& b : model.bodies)
@@ -121,9 +132,28 @@ bool PathMonitor::supported(const Support& s, const Configuration& q) const {
   return false;
 }
 
+void PathMonitor::measure_clearance(std::uint64_t tick, const Configuration& q) {
+  for (const auto& [actor, c] : clearances_) {
+    // Only what could be a new minimum (FCL prunes against a finite limit).
+    const double cutoff = report_.min_clearance.value_or(std::numeric_limits<double>::max());
+    c.near_pairs(q, cutoff, near_);
+    for (const ClearanceResult& r : near_) {
+      const auto a = static_cast<std::size_t>(r.body_a), b = static_cast<std::size_t>(r.body_b);
+      if (support_body_[a] && static_body_[b]) continue;  // standing on it
+      if (report_.min_clearance && r.distance >= *report_.min_clearance) continue;
+      report_.min_clearance = r.distance;
+      report_.min_clearance_tick = tick;
+      report_.clearance_actor = actors_[actor].name;
+      report_.clearance_body_a = body_names_[a];
+      report_.clearance_body_b = body_names_[b];
+    }
+  }
+}
+
 void PathMonitor::judge_tick(std::uint64_t tick, const Configuration& q, bool crossed, double depth,
                              std::size_t actor, int body_a, int body_b) {
   ++report_.ticks;
+  measure_clearance(tick, q);
   if (crossed) {
     if (report_.colliding_ticks++ == 0) report_.first_collision = tick;
     report_.last_collision = tick;

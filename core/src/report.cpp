@@ -569,6 +569,16 @@ void path_json(JsonWriter& j, const Scenario& scenario, const PathReport& p) {
     j.string(p.deepest_body_b);
   }
   j.end_array();
+  j.field("min_clearance_m", p.min_clearance);
+  j.key("min_clearance_tick");
+  p.min_clearance ? j.integer(static_cast<std::int64_t>(p.min_clearance_tick)) : j.null();
+  j.key("min_clearance_bodies");
+  j.begin_inline_array();
+  if (p.min_clearance) {
+    j.string(p.clearance_body_a);
+    j.string(p.clearance_body_b);
+  }
+  j.end_array();
   j.integer_field("ticks_judged", static_cast<std::int64_t>(p.ticks));
   j.integer_field("evaluations", static_cast<std::int64_t>(p.evaluations));
   j.field("resolution_m", p.resolution);

@@ -132,6 +132,10 @@ std::string path_text(const PathReport& p) {
     os << "collision-free at every tick and between ticks (" << p.ticks << " ticks, "
        << p.evaluations << " configurations, at most " << p.resolution * 1000
        << " mm of motion apart)";
+    if (p.min_clearance)
+      os << "; minimum clearance " << std::fixed << std::setprecision(1) << *p.min_clearance * 1000
+         << " mm at tick " << p.min_clearance_tick << ", " << p.clearance_body_a << " x "
+         << p.clearance_body_b;
     return os.str();
   }
   os << "collided on the way: " << p.colliding_ticks
@@ -1134,6 +1138,7 @@ struct Session::Impl {
   // one, or starting over after a control moved an actor (a jump) or a reset.
   void judge_path() {
     if (!path || path_judged == bb.tick()) return;
+    const auto judging = Clock::now();
     const std::uint64_t collided = result.path.colliding_ticks;
     const std::uint64_t unsupported = result.path.unsupported_ticks;
     if (path_restart) {
@@ -1147,6 +1152,7 @@ struct Session::Impl {
     path_judged = bb.tick();
     path_moves = result.moves;
     result.path = path->report();
+    result.path_seconds += seconds_since(judging);
     if (collided == 0 && result.path.colliding_ticks > 0) {
       const std::string text = "tick " + std::to_string(bb.tick()) + ": '" +
                                result.path.deepest_actor + "' collides (" +
@@ -1336,7 +1342,13 @@ struct Session::Impl {
           << "  deepest_mm: " << path.deepest * 1000 << "\n"
           << "  actor: " << path.deepest_actor << "\n"
           << "  bodies: [" << path.deepest_body_a << ", " << path.deepest_body_b << "]\n";
-    out << "  ticks_judged: " << path.ticks << "\n"
+    if (path.min_clearance)
+      out << "  min_clearance: " << *path.min_clearance << "\n"
+          << "  min_clearance_tick: " << path.min_clearance_tick << "\n"
+          << "  min_clearance_bodies: [" << path.clearance_body_a << ", " << path.clearance_body_b
+          << "]\n";
+    out << "  seconds: " << result.path_seconds << "\n"
+        << "  ticks_judged: " << path.ticks << "\n"
         << "  evaluations: " << path.evaluations << "\n"
         << "  resolution: " << path.resolution << "\n"
         << "  jumps: " << path.jumps << "\n"

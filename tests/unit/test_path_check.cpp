@@ -184,6 +184,22 @@ TEST(PathMonitor, JudgesEveryTickAndTheWayBetweenAndStartsOverAfterAJump) {
   EXPECT_GE(m.report().evaluations, 5u + 60u);  // 0.3 m at 5 mm apart
 }
 
+TEST(PathMonitor, ReportsTheSmallestClearanceAtATickAndWhere) {
+  const Scenario s = box_and_post();
+  PathMonitor m(s.model, {}, 0.005);
+  m.begin(0, at_x(0.4));
+  EXPECT_NEAR(*m.report().min_clearance, 0.84 - 0.45, 1e-9);
+  m.advance(1, at_x(0.7));
+  m.advance(2, at_x(0.6));
+  ASSERT_TRUE(m.report().min_clearance);
+  EXPECT_NEAR(*m.report().min_clearance, 0.84 - 0.75, 1e-9);  // the box's face to the post's
+  EXPECT_EQ(m.report().min_clearance_tick, 1u);
+  EXPECT_EQ(m.report().clearance_body_a, "box-body");
+  EXPECT_EQ(m.report().clearance_body_b, "post");
+  m.advance(3, at_x(0.8));  // into the post: no clearance left
+  EXPECT_EQ(*m.report().min_clearance, 0.0);
+}
+
 // The manikin's feet on a floor with a hole: supported on the floor, on nothing over the hole.
 TEST(PathMonitor, AManikinOverAHoleStandsOnNothing) {
   const Scenario s = parse_scenario(R"(name: stance
@@ -220,8 +236,10 @@ agents: [{id: c, kind: constant, actor: manikin, dofs: [x], params: {delta: {x: 
   EXPECT_EQ(m.report().unsupported_actor, "manikin");
   m.advance(2, q(1.5));  // on floor-right
   EXPECT_EQ(m.report().unsupported_ticks, 1u);
-  // The feet touch the floor: that is no collision.
+  // The feet touch the floor: that is no collision, and standing is no lack of clearance.
   EXPECT_TRUE(m.report().collision_free());
+  ASSERT_TRUE(m.report().min_clearance);
+  EXPECT_GT(*m.report().min_clearance, 0.0);
 }
 
 TEST(PathMonitor, SupportNeedsLinksWithBodies) {

@@ -78,6 +78,15 @@ struct SceneModel {
   std::size_t dof_count() const;
 };
 
+// Links of an actor that must stand on something at every tick (a manikin's feet, or knees
+// when kneeling): below the centre of each link's sole — its bodies' lowest vertices — a
+// static body within `tolerance` (path_check.hpp judges it).
+struct SupportSpec {
+  std::string actor;
+  std::vector<std::string> links;
+  double tolerance = 0.01;  // metres
+};
+
 // Joint values per actor, each in the order of Actor::dofs.
 using Configuration = std::vector<std::vector<double>>;
 

@@ -10,18 +10,10 @@
 #include <vector>
 
 #include "dmu/core/model.hpp"
+#include "dmu/core/scene_clearance.hpp"
 #include "dmu/core/scene_collision.hpp"
 
 namespace dmu {
-
-// Links of an actor that must stand on something at every tick (a manikin's feet, or knees
-// when kneeling): below the centre of each link's sole — its bodies' lowest vertices — a
-// static body within `tolerance`.
-struct SupportSpec {
-  std::string actor;
-  std::vector<std::string> links;
-  double tolerance = 0.01;  // metres
-};
 
 struct PathReport {
   std::uint64_t ticks = 0;        // ticks judged (the first one included)
@@ -34,6 +26,13 @@ struct PathReport {
   std::optional<std::uint64_t> first_collision, last_collision;
   double deepest = 0.0;  // metres (ActorCollision::depth), over the colliding evaluations
   std::string deepest_actor, deepest_body_a, deepest_body_b;
+
+  // The smallest distance, at a tick, between an actor's bodies and anything else (ActorClearance;
+  // a support link's contact with the static bodies it stands on does not count); empty when no
+  // actor has bodies or nothing else is there.
+  std::optional<double> min_clearance;
+  std::uint64_t min_clearance_tick = 0;
+  std::string clearance_actor, clearance_body_a, clearance_body_b;
 
   std::uint64_t unsupported_ticks = 0;
   std::optional<std::uint64_t> first_unsupported, last_unsupported;
@@ -64,10 +63,15 @@ class PathMonitor {
   void judge_tick(std::uint64_t tick, const Configuration& q, bool crossed, double depth,
                   std::size_t actor, int body_a, int body_b);
   bool supported(const Support& s, const Configuration& q) const;
+  void measure_clearance(std::uint64_t tick, const Configuration& q);
 
   std::vector<Actor> actors_;  // a copy: the model this was built from may move
   std::vector<std::string> body_names_;
   std::vector<std::pair<std::size_t, ActorCollision>> collisions_;  // per actor with bodies
+  std::vector<std::pair<std::size_t, ActorClearance>> clearances_;  // per actor with bodies
+  std::vector<char> support_body_;  // per body of the model: a support link's
+  std::vector<char> static_body_;
+  std::vector<ClearanceResult> near_;  // reused
   std::vector<Support> supports_;
   std::optional<CollisionModel> statics_;
   double resolution_;

@@ -14,7 +14,6 @@
 
 #include "dmu/core/blackboard.hpp"
 #include "dmu/core/model.hpp"
-#include "dmu/core/path_check.hpp"
 
 namespace dmu {
 

@@ -76,6 +76,7 @@ struct SessionResult {
   std::uint64_t aspect_held_ticks = 0;  // ticks where a chain's joints were held (keep_aspect)
   // The whole path, every actor, at every tick and between ticks (path_check.hpp).
   PathReport path;
+  double path_seconds = 0.0;  // spent judging it (off the lockstep critical path)
   std::uint64_t waypoints_reached = 0;
   std::uint64_t controls_applied = 0;
   std::uint64_t controls_refused = 0;
