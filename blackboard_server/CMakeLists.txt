@@ -1,5 +1,6 @@
 add_executable(dmu-blackboard main.cpp)
-target_link_libraries(dmu-blackboard PRIVATE dmu::core dmu::dds CLI11::CLI11 dmu::warnings)
+target_link_libraries(dmu-blackboard PRIVATE dmu::core dmu::verify dmu::dds CLI11::CLI11
+  dmu::warnings)
 install(TARGETS dmu-blackboard)
 
 # dmu-journal: a session's journal as text and CSV (export, analysis, where a resume would go on).

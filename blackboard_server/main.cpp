@@ -18,6 +18,7 @@
 #include "dmu/core/session.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
+#include "dmu/verify/verify.hpp"
 
 namespace {
 
@@ -51,7 +52,8 @@ int main(int argc, char** argv) {
       "built-in trap-visibility scenario (--builtin names another).\n\n"
       "Exit codes: 0 target reached, 1 error, 2 stall (local minimum), 3 max ticks without\n"
       "reaching the goal, 4 no agent joined, 5 stopped by request, 6 goal reached but its\n"
-      "path collided (goal.collision_free_path)."};
+      "path collided (goal.collision_free_path), 7 the independent re-check of the results\n"
+      "(dmu-verify, run at the end unless --no-verify) disagrees with the verdict."};
   std::string scenario_file;
   dmu::dds::CliOptions dds_cli;
   std::string results;
@@ -67,6 +69,7 @@ int main(int argc, char** argv) {
   std::string builtin;
   bool hold = false;
   bool no_journal = false;
+  bool no_verify = false;
   std::string resume;
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
   app.add_option("--builtin", builtin,
@@ -97,6 +100,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-journal", no_journal,
                "do not journal the session (results/.../journal.db: every tick, contribution, "
                "command and event, in SQLite; what --resume goes on from)");
+  app.add_flag("--no-verify", no_verify,
+               "do not re-check the results at the end (dmu-verify: the path at every tick and "
+               "between ticks, the sight line, against the verdict; verification.json)");
   app.add_option("--resume", resume,
                  "go on with the session of this journal (a blackboard that was killed) from its "
                  "last committed tick: the scenario, session id and options are the journal's; "
@@ -206,7 +212,12 @@ int main(int argc, char** argv) {
     dmu::Session session(scenario, bus, so);
     const dmu::SessionResult result = session.run(g_stop);
     dmu::print_summary(std::cout, scenario, result, session_id, results);
-    return dmu::exit_code(scenario, result);
+    const int code = dmu::exit_code(scenario, result);
+    if (no_verify) return code;
+    dmu::verify::Options verify_options;
+    verify_options.progress = quiet ? nullptr : &std::cout;
+    return dmu::verify::verify_session(results, scenario, code, std::cout, std::cerr,
+                                       verify_options);
   } catch (const std::exception& e) {
     std::cerr << "dmu-blackboard: " << e.what() << "\n";
     return 1;
