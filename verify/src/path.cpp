@@ -62,7 +62,6 @@ Trajectory read_trajectory(const std::filesystem::path& file, const Scenario& sc
     t.ticks.push_back(tick);
     t.rows.push_back(std::move(q));
   }
-  if (t.rows.empty()) throw InputError(file.string() + ": no rows (the session wrote none)");
   return t;
 }
 

@@ -20,6 +20,7 @@ struct Trajectory {
 };
 
 // Columns must be tick, every actor's DOFs as actor.dof in the scenario's order, contributors.
+// No rows: the session ended before its first tick (no agent joined, stopped while held).
 Trajectory read_trajectory(const std::filesystem::path& file, const Scenario& scenario);
 
 // A collision or contact found at a row (t == 0) or on the way to the row of `tick` from the

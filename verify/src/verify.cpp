@@ -325,7 +325,9 @@ class Comparer {
     if (const auto c = claims_.get<bool>("segment_free"))
       add("segment_free", *c, to_json(segment), agrees(*c, segment),
           "the eye -> target segment, to " + fixed(opt_.target_gap * 1000, 1) +
-              " mm before the target: blocked by " + blockers);
+              " mm before the target: " +
+              (w.segment_blocked_by.empty() ? std::string("nothing in the way")
+                                            : "blocked by " + join(w.segment_blocked_by)));
     if (const auto c = claims_.get<bool>("cone_free"))
       add("cone_free", *c, to_json(cone), agrees(*c, cone),
           "the cone of " + fixed(task.cone_min * 1000, 1) + " mm around the target: " + rays +
@@ -475,7 +477,28 @@ Verification verify(const fs::path& dir, const Scenario& scenario, const Options
   if (!(step > 0.0) || !std::isfinite(step))
     throw InputError("the step must be a positive length in metres");
   const Claims claims = read_claims(dir / "summary.yaml");
-  const Trajectory traj = read_trajectory(dir / "trajectory.csv", scenario);
+  Trajectory traj = read_trajectory(dir / "trajectory.csv", scenario);
+  std::string start_note;
+  if (traj.rows.empty()) {
+    // Ended before its first tick: where everything stands is the start, unless a control
+    // moved it meanwhile (a held session), which the summary would count.
+    if (claims.get<std::uint64_t>("moves_by_control").value_or(0) > 0) {
+      Verification v;
+      v.step = options.step.value_or(0.001);
+      v.contact_tolerance = options.contact_tolerance;
+      v.path.rows_only = true;
+      v.path.note =
+          "no trajectory rows, and a control moved the actors before the first tick: "
+          "nothing to re-check";
+      v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      return v;
+    }
+    traj.ticks.push_back(0);
+    traj.rows.push_back(scenario.start);
+    start_note =
+        "no trajectory rows (the session ended before its first tick): judged at the "
+        "start configuration";
+  }
   const Scene scene(scenario);
   const Jumps jumps = find_jumps(dir, claims, traj);
 
@@ -490,9 +513,10 @@ Verification verify(const fs::path& dir, const Scenario& scenario, const Options
 
   Verification v;
   v.step = step;
+  v.contact_tolerance = options.contact_tolerance;
   v.path = path.findings;
-  if (!jumps.note.empty())
-    v.path.note = jumps.note + (v.path.note.empty() ? "" : "; " + v.path.note);
+  for (const std::string* note : {&jumps.note, static_cast<const std::string*>(&start_note)})
+    if (!note->empty()) v.path.note = *note + (v.path.note.empty() ? "" : "; " + v.path.note);
   Comparer cmp(scene, claims, path, options, v);
   cmp.final_tick_ = traj.ticks.back();
   cmp.last_reset_ = jumps.last_reset;
@@ -571,6 +595,7 @@ Json to_json(const Verification& v) {
                  {"marginal_rays", w.marginal_rays},
                  {"segment_free", w.segment_free},
                  {"segment_marginal", w.segment_marginal},
+                 {"segment_blocked_by", w.segment_blocked_by},
                  {"cone_free", w.cone_free},
                  {"cone_marginal", w.cone_marginal},
                  {"blocked_by", w.blocked_by},
@@ -676,10 +701,13 @@ void annotate_report(const fs::path& dir, const Verification& v) {
       s += "collided on the way: " + std::to_string(p.colliding_ticks) + " ticks from tick " +
            std::to_string(*p.first_tick) + " to " + std::to_string(*p.last_tick) + ", deepest " +
            fixed(p.deepest_mm, 1) + " mm, " + html_escape(join(p.bodies, " &times; "));
+    else if (p.contact_ticks > 0)
+      s += "collision-free, with contacts within " + fixed(v.contact_tolerance * 1000, 2) +
+           " mm at " + std::to_string(p.contact_ticks) + " ticks";
     else
       s += "collision-free at every tick and sub-step";
     if (p.min_clearance)
-      s += "; minimum clearance " + fixed(*p.min_clearance * 1000, 1) + " mm at tick " +
+      s += "; minimum clearance " + fixed(*p.min_clearance * 1000, 2) + " mm at tick " +
            std::to_string(p.min_clearance_tick) + " (" +
            html_escape(join(p.min_clearance_bodies, " / ")) + ")";
     if (!p.note.empty()) s += "; " + html_escape(p.note);

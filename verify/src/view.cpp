@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <set>
 
@@ -26,8 +27,9 @@ bool blocked(const SceneBody& body, const Eigen::Isometry3d& inverse, const Eige
 
 // One sight line against one body: blocked for certain, clear for certain, or within the
 // margin (a sideways move of the line, or of where it ends, changes the answer).
+// `before`: where the line first meets the body, as a distance before its end point.
 RayState cast_ray(const SceneBody& body, const Eigen::Isometry3d& pose, const Eigen::Vector3d& eye,
-                  const Eigen::Vector3d& end, const Options& opt) {
+                  const Eigen::Vector3d& end, const Options& opt, double* before = nullptr) {
   const Eigen::Vector3d v = end - eye;
   const double length = v.norm();
   const double cut = length - opt.target_gap;
@@ -39,6 +41,7 @@ RayState cast_ray(const SceneBody& body, const Eigen::Isometry3d& pose, const Ei
       body.rays().cast(inverse * eye, inverse.linear() * (reach * dir), opt.sight_margin);
   const bool base = h.first && *h.first * reach <= cut;
   const bool near_end = h.first && std::abs(*h.first * reach - cut) <= opt.sight_margin;
+  if (before && h.first) *before = length - *h.first * reach;
   if (!h.near_edge && !near_end) return base ? RayState::Blocked : RayState::Clear;
   // The variants: the line moved sideways by the margin four ways, and ended a margin sooner
   // or later.
@@ -94,6 +97,12 @@ bool meets_cone(const SceneBody& body, const Eigen::Isometry3d& pose, const Eige
   SceneBody shape;
   shape.mesh = cone;
   return bodies_collide(shape, Eigen::Isometry3d::Identity(), body, pose);
+}
+
+std::string fixed_mm(double metres) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f mm", metres * 1000.0);
+  return buf;
 }
 
 double angle_between(const Eigen::Vector3d& x, const Eigen::Vector3d& y) {
@@ -177,8 +186,13 @@ ViewFindings check_view(const Scene& scene, const Configuration& q, std::uint64_
   for (std::size_t k = 0; k < ends.size(); ++k) {
     RayState ray = RayState::Clear;
     for (std::size_t b : near) {
-      const RayState s = cast_ray(bodies[b], poses[b], eye, ends[k], opt);
+      double before = 0.0;
+      const RayState s = cast_ray(bodies[b], poses[b], eye, ends[k], opt, &before);
       if (s == RayState::Blocked) blocked_by.insert(bodies[b].name);
+      if (k == 0 && s != RayState::Clear)
+        f.segment_blocked_by.push_back(bodies[b].name + " " + fixed_mm(before) +
+                                       " before the target" +
+                                       (s == RayState::Marginal ? " (within the margin)" : ""));
       if (s == RayState::Marginal) maybe.insert(bodies[b].name);
       ray = std::max(ray, s);
     }

@@ -14,7 +14,7 @@ target_compile_definitions(dmu_verify_tests PRIVATE
   DMU_VERIFY_EXE="$<TARGET_FILE:dmu-verify>"
   DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 add_dependencies(dmu_verify_tests dmu-verify)
-gtest_discover_tests(dmu_verify_tests PROPERTIES LABELS "unit;verify" TIMEOUT 120)
+gtest_discover_tests(dmu_verify_tests PROPERTIES LABELS unit TIMEOUT 120)
 
 # A real session, end to end: dmu-blackboard re-checks it and says so (exit code 7 on a
 # disagreement).
@@ -27,5 +27,5 @@ target_compile_definitions(dmu_verify_integration_tests PRIVATE
   DMU_AGENT_EXE="$<TARGET_FILE:dmu-agent>"
   DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 add_dependencies(dmu_verify_integration_tests dmu-blackboard dmu-agent)
-gtest_discover_tests(dmu_verify_integration_tests PROPERTIES LABELS "integration;verify"
+gtest_discover_tests(dmu_verify_integration_tests PROPERTIES LABELS integration
   TIMEOUT 180)

@@ -13,7 +13,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-class Verified : public ProcessTest {
+class VerifyBlackboard : public ProcessTest {
  protected:
   // The scenario's agents as processes, then the blackboard; its exit code.
   int session(const std::vector<std::string>& extra,
@@ -46,7 +46,7 @@ const std::vector<std::pair<std::string, std::string>> kTrapAgents = {{"attracti
                                                                       {"head", "cone"},
                                                                       {"visibility", "visual"}};
 
-TEST_F(Verified, TheTrapCheckEndsVerified) {
+TEST_F(VerifyBlackboard, TheTrapCheckEndsVerified) {
   const int code = session({}, kTrapAgents);
   EXPECT_EQ(code, 0) << output();
   EXPECT_NE(output().find("verified: the verdict holds (re-checked 128 ticks"), std::string::npos)
@@ -67,7 +67,7 @@ TEST_F(Verified, TheTrapCheckEndsVerified) {
   EXPECT_EQ(report["verification"]["verified"], true);
 }
 
-TEST_F(Verified, NoVerifyLeavesItOut) {
+TEST_F(VerifyBlackboard, NoVerifyLeavesItOut) {
   const int code = session({"--no-verify"}, kTrapAgents);
   EXPECT_EQ(code, 0) << output();
   EXPECT_EQ(output().find("verified"), std::string::npos) << output();
@@ -77,7 +77,7 @@ TEST_F(Verified, NoVerifyLeavesItOut) {
 // Whatever the robot-to-wall verdict is, the exit code follows the re-check: 7 exactly when
 // verification.json disagrees, each disagreement printed and red in the report. (Until the
 // sight line runs to the spot, the camera sees the spot through its own probe: 7.)
-TEST_F(Verified, TheExitCodeFollowsTheReCheck) {
+TEST_F(VerifyBlackboard, TheExitCodeFollowsTheReCheck) {
   const int code =
       session({std::string(DMU_SCENARIOS_DIR) + "/robot-wall.yaml"}, {{"attraction", "base"},
                                                                       {"ik", "arm"},

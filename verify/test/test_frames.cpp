@@ -41,7 +41,7 @@ Actor arm_actor() {
   return a;
 }
 
-TEST(Frames, ArmMatchesPosesWorkedOutByHand) {
+TEST(VerifyFrames, ArmMatchesPosesWorkedOutByHand) {
   const Actor actor = arm_actor();
   const ActorFrames f(actor);
   ASSERT_EQ(f.frame_count(), 5u);
@@ -67,7 +67,7 @@ TEST(Frames, ArmMatchesPosesWorkedOutByHand) {
   EXPECT_TRUE(poses[*tool].linear().col(2).isApprox(Eigen::Vector3d::UnitY(), 1e-12));
 }
 
-TEST(Frames, RootPoseIsRzRyRx) {
+TEST(VerifyFrames, RootPoseIsRzRyRx) {
   Actor part;
   part.name = "part";
   for (const char* n : {"x", "y", "z"})
@@ -90,7 +90,7 @@ TEST(Frames, RootPoseIsRzRyRx) {
   EXPECT_TRUE((poses[0] * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d::UnitY(), 1e-12));
 }
 
-TEST(Frames, ContinuousAnglesInterpolateTheShortWay) {
+TEST(VerifyFrames, ContinuousAnglesInterpolateTheShortWay) {
   const ActorFrames f(arm_actor());
   std::vector<double> out;
   // theta (continuous) from 170 to -170 deg: through 180, not through 0; pan (limited) linear.
@@ -100,7 +100,7 @@ TEST(Frames, ContinuousAnglesInterpolateTheShortWay) {
   EXPECT_NEAR(out[3], 0.0, 1e-12);
 }
 
-TEST(Frames, AUrdfJointThatIsNoDofIsAnError) {
+TEST(VerifyFrames, AUrdfJointThatIsNoDofIsAnError) {
   Actor a = arm_actor();
   a.dofs.pop_back();  // no "slide"
   EXPECT_THROW(ActorFrames{a}, InputError);
@@ -111,7 +111,7 @@ TEST(Frames, AUrdfJointThatIsNoDofIsAnError) {
 
 // Property: no point within the radius moves farther along the interpolated path than the
 // bound says, for random configurations, steps and points (the path measured finely).
-TEST(Frames, MotionBoundHoldsForRandomMotions) {
+TEST(VerifyFrames, MotionBoundHoldsForRandomMotions) {
   const Actor actor = arm_actor();
   const ActorFrames f(actor);
   std::mt19937 rng(7);

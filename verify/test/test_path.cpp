@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "dmu/core/journal.hpp"
 #include "dmu/verify/verify.hpp"
 #include "results.hpp"
@@ -48,7 +50,7 @@ const Check* find(const Verification& v, const std::string& name) {
   return nullptr;
 }
 
-TEST(Path, ACollisionBetweenRowsThatTheRowsMissIsFoundBySubSteps) {
+TEST(VerifyPath, ACollisionBetweenRowsThatTheRowsMissIsFoundBySubSteps) {
   const Scenario s = parse_scenario(kPlate, "plate.yaml");
   const auto dir = fresh_dir("between-rows");
   // Half a metre either side of the plate at the rows: free there, through it on the way.
@@ -78,7 +80,7 @@ TEST(Path, ACollisionBetweenRowsThatTheRowsMissIsFoundBySubSteps) {
   EXPECT_EQ(v.path.clearance_lower_bound, 0.0);
 }
 
-TEST(Path, ACollidingPathClaimedAsSuchAgrees) {
+TEST(VerifyPath, ACollidingPathClaimedAsSuchAgrees) {
   const Scenario s = parse_scenario(kPlate, "plate.yaml");
   const auto dir = fresh_dir("claimed-collision");
   write_trajectory(dir, s, {{{-0.5, 0, 1}}, {{0.5, 0, 1}}, {{1, 0, 1}}});
@@ -91,7 +93,7 @@ TEST(Path, ACollidingPathClaimedAsSuchAgrees) {
   EXPECT_TRUE(v.verified);
 }
 
-TEST(Path, WithAJumpThatCannotBeLocatedOnlyTheRowsAreJudged) {
+TEST(VerifyPath, WithAJumpThatCannotBeLocatedOnlyTheRowsAreJudged) {
   const Scenario s = parse_scenario(kPlate, "plate.yaml");
   const auto dir = fresh_dir("rows-only");
   write_trajectory(dir, s, {{{-0.5, 0, 1}}, {{0.5, 0, 1}}, {{1, 0, 1}}});
@@ -106,7 +108,7 @@ TEST(Path, WithAJumpThatCannotBeLocatedOnlyTheRowsAreJudged) {
   EXPECT_NE(v.path.note.find("rows only"), std::string::npos) << v.path.note;
 }
 
-TEST(Path, AJumpTheJournalLocatesIsNotInterpolatedAcross) {
+TEST(VerifyPath, AJumpTheJournalLocatesIsNotInterpolatedAcross) {
   const Scenario s = parse_scenario(kPlate, "plate.yaml");
   const auto dir = fresh_dir("jump");
   // Moved across the plate by a control before tick 1 (the journal's move counter says so),
@@ -141,7 +143,7 @@ TEST(Path, AJumpTheJournalLocatesIsNotInterpolatedAcross) {
   EXPECT_EQ(scenario_for(dir).name, "plate");
 }
 
-TEST(Path, CollisionAtARowAndTodaysGoalPathClaim) {
+TEST(VerifyPath, CollisionAtARowAndTodaysGoalPathClaim) {
   const Scenario s = parse_scenario(kPlate, "plate.yaml");
   const auto dir = fresh_dir("at-a-row");
   // Tick 1 inside the plate; the session claims the goal actor collided at no tick.
@@ -163,7 +165,7 @@ TEST(Path, CollisionAtARowAndTodaysGoalPathClaim) {
   EXPECT_TRUE(find(verify(dir, s), "path_collision_ticks")->agree);
 }
 
-TEST(Path, ContactWithinTheToleranceCountsEitherWay) {
+TEST(VerifyPath, ContactWithinTheToleranceCountsEitherWay) {
   const Scenario s = parse_scenario(kPlate, "plate.yaml");
   const auto dir = fresh_dir("contact");
   // The cube's face 0.05 mm into the plate's face (x = -0.01): a graze; then 0.5 mm: a
@@ -186,7 +188,7 @@ TEST(Path, ContactWithinTheToleranceCountsEitherWay) {
 }
 
 // FCL's distance between meshes whose surfaces cross is 0, which the sub-steps rely on.
-TEST(Path, DistanceOfCrossingBodiesIsZero) {
+TEST(VerifyPath, DistanceOfCrossingBodiesIsZero) {
   const Scenario s = parse_scenario(kPlate, "plate.yaml");
   const Scene scene(s);
   auto body = [&](const std::string& name) -> const SceneBody& {
@@ -206,7 +208,7 @@ TEST(Path, DistanceOfCrossingBodiesIsZero) {
   EXPECT_NEAR(bodies_distance(cube, at, plate, Eigen::Isometry3d::Identity()), 0.04, 1e-12);
 }
 
-TEST(Path, ABodyWhollyInsideAnotherCollides) {
+TEST(VerifyPath, ABodyWhollyInsideAnotherCollides) {
   const Scenario s = parse_scenario(
       std::string(kPlate).replace(std::string(kPlate).find("0.02, 2.0, 2.0"), 14, "0.50, 2.0, 2.0"),
       "block.yaml");
@@ -218,7 +220,22 @@ TEST(Path, ABodyWhollyInsideAnotherCollides) {
   EXPECT_NEAR(v.path.deepest_mm, 200.0, 1e-6);  // 0.25 - 0.05 from the block's faces
 }
 
-TEST(Path, BadInputNamesTheFile) {
+TEST(VerifyPath, ASessionThatEndedBeforeItsFirstRowIsJudgedAtTheStart) {
+  const Scenario s = parse_scenario(kPlate, "plate.yaml");
+  const auto dir = fresh_dir("no-rows");
+  write_trajectory(dir, s, {});
+  write_file(dir / "summary.yaml",
+             "result: \"no agent joined\"\nexit_code: 4\nticks: 0\ngoal_distance: 1.41421\n"
+             "moves_by_control: 0\n");
+  const Verification v = verify(dir, s);
+  EXPECT_EQ(v.path.rows, 1u);
+  EXPECT_NE(v.path.note.find("start configuration"), std::string::npos) << v.path.note;
+  ASSERT_TRUE(v.goal_distance);
+  EXPECT_NEAR(*v.goal_distance, std::sqrt(2.0), 1e-12);  // the start (0, 0, 0) to (1, 0, 1)
+  EXPECT_TRUE(v.verified) << summary_text(v);
+}
+
+TEST(VerifyPath, BadInputNamesTheFile) {
   const Scenario s = parse_scenario(kPlate, "plate.yaml");
   const auto dir = fresh_dir("bad-input");
   try {

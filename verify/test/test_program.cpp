@@ -40,7 +40,7 @@ int run(const std::vector<std::string>& args, const std::filesystem::path& out) 
   return code ? *code : -1;
 }
 
-TEST(Program, AClaimedCollisionFreePathThatCollidesIsExitOne) {
+TEST(VerifyProgram, AClaimedCollisionFreePathThatCollidesIsExitOne) {
   const auto dir = fresh_dir("program-collides");
   write_file(dir / "plate.yaml", kPlate);
   const Scenario s = load_scenario(dir / "plate.yaml");
@@ -85,7 +85,7 @@ TEST(Program, AClaimedCollisionFreePathThatCollidesIsExitOne) {
   EXPECT_EQ(read_text(dir / "report.html"), before);
 }
 
-TEST(Program, BadInputIsExitTwoNamingTheFile) {
+TEST(VerifyProgram, BadInputIsExitTwoNamingTheFile) {
   const auto dir = fresh_dir("program-bad");
   const auto out = dir / "out.txt";
   EXPECT_EQ(run({dir.string()}, out), 2);

@@ -11,7 +11,7 @@
 namespace dmu::verify {
 namespace {
 
-TEST(Raycast, SegmentMeetsABoxWhereItsFaceIs) {
+TEST(VerifyRaycast, SegmentMeetsABoxWhereItsFaceIs) {
   const RayTree tree(make_box(Eigen::Vector3d(1, 1, 1)));  // [-0.5, 0.5]^3
   const auto h = tree.cast(Eigen::Vector3d(-2, 0.1, 0.2), Eigen::Vector3d(4, 0, 0));
   ASSERT_TRUE(h.first);
@@ -21,7 +21,7 @@ TEST(Raycast, SegmentMeetsABoxWhereItsFaceIs) {
   EXPECT_FALSE(tree.cast(Eigen::Vector3d(-2, 0, 0), Eigen::Vector3d(1.49, 0, 0)).first);
 }
 
-TEST(Raycast, AnEdgeWithinTheMarginIsReported) {
+TEST(VerifyRaycast, AnEdgeWithinTheMarginIsReported) {
   const RayTree tree(make_box(Eigen::Vector3d(1, 1, 1)));
   // Passing 0.05 mm above the top face's edge, outside: clear but near.
   const auto h = tree.cast(Eigen::Vector3d(-2, 0, 0.50005), Eigen::Vector3d(4, 0, 0), 1e-4);
@@ -31,7 +31,7 @@ TEST(Raycast, AnEdgeWithinTheMarginIsReported) {
   EXPECT_FALSE(tree.cast(Eigen::Vector3d(-2, 0, 0.501), Eigen::Vector3d(4, 0, 0), 1e-4).near_edge);
 }
 
-TEST(Raycast, SegmentDistanceOfSkewLines) {
+TEST(VerifyRaycast, SegmentDistanceOfSkewLines) {
   EXPECT_NEAR(segment_distance({0, 0, 0}, {1, 0, 0}, {0.5, -1, 2}, {0.5, 1, 2}), 2.0, 1e-12);
   EXPECT_NEAR(segment_distance({0, 0, 0}, {1, 0, 0}, {3, 0, 0}, {4, 0, 0}), 2.0, 1e-12);
   EXPECT_NEAR(segment_distance({0, 0, 0}, {1, 0, 0}, {0.5, 0, 0}, {0.5, 0, 0}), 0.0, 1e-12);
@@ -39,7 +39,7 @@ TEST(Raycast, SegmentDistanceOfSkewLines) {
 
 // Property: against a sphere, a segment is blocked exactly when its line comes nearer the
 // centre than the radius (up to the facets' depth), the tree agreeing with brute force.
-TEST(Raycast, TreeAgreesWithEveryTriangleTriedInTurn) {
+TEST(VerifyRaycast, TreeAgreesWithEveryTriangleTriedInTurn) {
   const Mesh sphere = make_sphere(0.3, 32);
   const RayTree tree(sphere);
   std::mt19937 rng(3);
@@ -62,7 +62,7 @@ TEST(Raycast, TreeAgreesWithEveryTriangleTriedInTurn) {
   EXPECT_GT(hits, 50);
 }
 
-TEST(Raycast, InsideAClosedMeshAndOutside) {
+TEST(VerifyRaycast, InsideAClosedMeshAndOutside) {
   const RayTree tree(make_cylinder(0.2, 1.0, 24));
   EXPECT_TRUE(tree.contains(Eigen::Vector3d(0, 0, 0)));
   EXPECT_TRUE(tree.contains(Eigen::Vector3d(0.1, -0.05, 0.45)));

@@ -13,7 +13,7 @@
 namespace dmu::verify {
 namespace {
 
-TEST(Sessions, TheTrapCheckRunInProcessVerifies) {
+TEST(VerifySessions, TheTrapCheckRunInProcessVerifies) {
   const Scenario s = builtin_scenario("trap-visibility");
   const auto run =
       dmu::test::run_in_process(s, "verify-trap", std::filesystem::temp_directory_path());
@@ -29,7 +29,7 @@ TEST(Sessions, TheTrapCheckRunInProcessVerifies) {
   std::filesystem::remove_all(run.results);
 }
 
-TEST(Sessions, TheBottleThroughTheTrapVerifies) {
+TEST(VerifySessions, TheBottleThroughTheTrapVerifies) {
   const Scenario s = load_scenario(std::string(DMU_SCENARIOS_DIR) + "/bottle-trap.yaml");
   const auto run =
       dmu::test::run_in_process(s, "verify-bottle", std::filesystem::temp_directory_path());
@@ -41,7 +41,7 @@ TEST(Sessions, TheBottleThroughTheTrapVerifies) {
   std::filesystem::remove_all(run.results);
 }
 
-TEST(Sessions, ADisagreementMakesTheSessionsExitCodeSeven) {
+TEST(VerifySessions, ADisagreementMakesTheSessionsExitCodeSeven) {
   const Scenario s = parse_scenario(R"(name: plate
 delta_pos: 0.01
 delta_or: 1

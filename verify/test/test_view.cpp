@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "dmu/verify/verify.hpp"
 #include "results.hpp"
@@ -75,7 +76,7 @@ const Check* find(const Verification& v, const std::string& name) {
   return nullptr;
 }
 
-TEST(View, ANothingInTheWayRunVerifies) {
+TEST(VerifyView, ANothingInTheWayRunVerifies) {
   const Folder s = look_down("clear", "", 0.3);
   const Verification v = verify(s.dir, s.scenario);
   ASSERT_TRUE(v.view);
@@ -89,7 +90,7 @@ TEST(View, ANothingInTheWayRunVerifies) {
   EXPECT_TRUE(v.verified);
 }
 
-TEST(View, ASmallBoxFiveMillimetresAboveTheTargetIsSeen) {
+TEST(VerifyView, ASmallBoxFiveMillimetresAboveTheTargetIsSeen) {
   // A 1 cm box whose underside is 5 mm above the target, on the sight line.
   const Folder s = look_down(
       "speck", "  - {name: speck, box: {size: [0.01, 0.01, 0.01]}, pose: {xyz: [0, 0, 0.31]}}\n",
@@ -108,7 +109,7 @@ TEST(View, ASmallBoxFiveMillimetresAboveTheTargetIsSeen) {
   EXPECT_TRUE(find(v, "in_view")->agree);
 }
 
-TEST(View, OnlyWhatLiesWithinAMillimetreOfTheTargetIsLeftOut) {
+TEST(VerifyView, OnlyWhatLiesWithinAMillimetreOfTheTargetIsLeftOut) {
   // A pad 0.4 mm thick from 0.1 mm above the target: the surface the target sits on, not in
   // the way. 1.5 mm thick, it reaches into the sight line's last millimetre and blocks.
   const Folder s = look_down(
@@ -123,7 +124,38 @@ TEST(View, OnlyWhatLiesWithinAMillimetreOfTheTargetIsLeftOut) {
   EXPECT_FALSE(verify(thick.dir, thick.scenario).view->segment_free);
 }
 
-TEST(View, TheActorsOwnBodiesBlockButNotTheEyes) {
+TEST(VerifyView, ASightLineWithinTheMarginOfAnEdgeAgreesEitherWay) {
+  // A box whose face lies 0.05 mm beside the segment (half the margin): the segment counts
+  // as blocked or free; the cone's rays go through the box for certain.
+  const char* claims =
+      "result: \"local minimum: operator help needed\"\nexit_code: 2\nticks: 0\n"
+      "visible: false\nsegment_free: %s\ncone_free: false\nin_view: true\n";
+  for (const char* segment : {"true", "false"}) {
+    char text[256];
+    std::snprintf(text, sizeof text, claims, segment);
+    const Folder s = look_down(
+        std::string("edge-") + segment,
+        "  - {name: edge, box: {size: [0.01, 0.01, 0.01]}, pose: {xyz: [0.00505, 0, 0.5]}}\n", 0.3,
+        -std::acos(0.0), text);
+    const Verification v = verify(s.dir, s.scenario);
+    EXPECT_TRUE(v.view->segment_marginal) << segment;
+    EXPECT_FALSE(v.view->cone_free);
+    EXPECT_TRUE(v.verified) << segment << ": " << summary_text(v);
+  }
+  // 0.5 mm beside it: free for certain, and a claim of "blocked" disagrees.
+  const Folder far = look_down(
+      "edge-far",
+      "  - {name: edge, box: {size: [0.01, 0.01, 0.01]}, pose: {xyz: [0.0055, 0, 0.5]}}\n", 0.3,
+      -std::acos(0.0),
+      "result: \"local minimum: operator help needed\"\nexit_code: 2\nticks: 0\n"
+      "segment_free: false\n");
+  const Verification v = verify(far.dir, far.scenario);
+  EXPECT_TRUE(v.view->segment_free);
+  EXPECT_FALSE(v.view->segment_marginal);
+  EXPECT_FALSE(find(v, "segment_free")->agree);
+}
+
+TEST(VerifyView, TheActorsOwnBodiesBlockButNotTheEyes) {
   // The target under the camera's own base: the base is in the way, the head around the eye
   // is not.
   const Folder s = look_down("own-body", "", -0.2);
@@ -133,7 +165,7 @@ TEST(View, TheActorsOwnBodiesBlockButNotTheEyes) {
   EXPECT_FALSE(find(v, "segment_free")->agree);
 }
 
-TEST(View, TheFieldOfViewIsTheEyesYAxis) {
+TEST(VerifyView, TheFieldOfViewIsTheEyesYAxis) {
   // Looking ahead (tilt 0) at a target below: 90 deg off the vision axis.
   const Folder s = look_down("ahead", "", 0.3, 0.0);
   const Verification v = verify(s.dir, s.scenario);

@@ -97,6 +97,7 @@ struct ViewFindings {
   std::vector<std::string> excluded;  // bodies that do not block: the eye's, the target's
   int rays = 0, blocked_rays = 0, marginal_rays = 0;
   bool segment_free = true, segment_marginal = false;
+  std::vector<std::string> segment_blocked_by;  // "body 26.0 mm before the target"
   bool cone_free = true, cone_marginal = false;
   std::vector<std::string> blocked_by;        // a ray blocked for certain
   std::vector<std::string> maybe_blocked_by;  // within the margin, or between the rays
@@ -118,6 +119,7 @@ struct Verification {
   std::optional<double> goal_distance;
   double seconds = 0.0;
   double step = 0.0;
+  double contact_tolerance = 0.0;
 };
 
 // The scenario of a results folder: `scenario_file` when given, else the one its session
