@@ -18,6 +18,7 @@
 #include "dmu/core/session.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
+#include "dmu/verify/verify.hpp"
 
 namespace {
 
@@ -52,7 +53,9 @@ int main(int argc, char** argv) {
       "Exit codes: 0 target reached, 1 error, 2 stall (local minimum), 3 max ticks without\n"
       "reaching the goal, 4 no agent joined, 5 stopped by request, 6 target reached but\n"
       "along a path that collided (at a tick or between ticks) or stood on nothing: no success\n"
-      "(the scenario's allow_path_collisions keeps the paper's criterion)."};
+      "(the scenario's allow_path_collisions keeps the paper's criterion), 7 the independent\n"
+      "re-check of the results (dmu-verify, run at the end unless --no-verify) disagrees with\n"
+      "the verdict."};
   std::string scenario_file;
   dmu::dds::CliOptions dds_cli;
   std::string results;
@@ -68,6 +71,7 @@ int main(int argc, char** argv) {
   std::string builtin;
   bool hold = false;
   bool no_journal = false;
+  bool no_verify = false;
   std::string resume;
   app.add_option("scenario", scenario_file, "scenario file (default: the built-in scenario)");
   app.add_option("--builtin", builtin,
@@ -98,6 +102,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-journal", no_journal,
                "do not journal the session (results/.../journal.db: every tick, contribution, "
                "command and event, in SQLite; what --resume goes on from)");
+  app.add_flag("--no-verify", no_verify,
+               "do not re-check the results at the end (dmu-verify: the path at every tick and "
+               "between ticks, the sight line, against the verdict; verification.json)");
   app.add_option("--resume", resume,
                  "go on with the session of this journal (a blackboard that was killed) from its "
                  "last committed tick: the scenario, session id and options are the journal's; "
@@ -207,7 +214,12 @@ int main(int argc, char** argv) {
     dmu::Session session(scenario, bus, so);
     const dmu::SessionResult result = session.run(g_stop);
     dmu::print_summary(std::cout, scenario, result, session_id, results);
-    return dmu::exit_code(scenario, result);
+    const int code = dmu::exit_code(scenario, result);
+    if (no_verify) return code;
+    dmu::verify::Options verify_options;
+    verify_options.progress = quiet ? nullptr : &std::cout;
+    return dmu::verify::verify_session(results, scenario, code, std::cout, std::cerr,
+                                       verify_options);
   } catch (const std::exception& e) {
     std::cerr << "dmu-blackboard: " << e.what() << "\n";
     return 1;
