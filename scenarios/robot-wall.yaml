@@ -26,16 +26,19 @@ actors:
     start: {x: 0.4, y: -0.6, theta: 20, shoulder_pan: 90, shoulder_lift: -90, elbow: -100,
             wrist_1: -30, wrist_2: 60, wrist_3: 0}
 targets:
-  - {name: spot, position: [0.0, 2.0, 1.05]}
+  - {name: spot, position: [0.0, 2.0, 1.05], body: wall}
 # Success: the probe's tip on the spot, square to the wall; the camera sees it (segment and a
-# 1 cm cone free, within 30 deg of its axis); nothing collides.
-task: {kind: visibility, actor: robot, target: spot, eye: camera, cone_min: 0.01,
+# 4 mm cone free, within 30 deg of its axis); nothing collides. Not a 1 cm cone: the probe
+# (1 cm radius) ends 1 cm short of its tip, so its end lies inside any 1 cm cone around the spot
+# it touches, from wherever the camera looks.
+task: {kind: visibility, actor: robot, target: spot, eye: camera, cone_min: 0.004,
        field_of_view: 30,
        reach: {link: tool, axis: [0, 0, 1], direction: [0, 1, 0], tolerance: 0.01,
                orientation_tolerance: 3}}
 agents:
+  # 0.82 m: at 0.8 the cart, turned 8.5 deg toward the spot, touches the cabinet by 0.3 mm.
   - {id: base, kind: attraction, actor: robot, dofs: [x, y, theta], rate: 2,
-     params: {target: spot, standoff: 0.8}}
+     params: {target: spot, standoff: 0.82}}
   - {id: arm, kind: ik, actor: robot,
      dofs: [shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3],
      params: {target: spot, link: tool, axis: [0, 0, 1], direction: [0, 1, 0],
@@ -43,7 +46,7 @@ agents:
   - {id: repulsion, kind: repulsion, actor: robot,
      dofs: [x, y, theta, shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3]}
   - {id: visual, kind: visibility, actor: robot, dofs: [x, y, theta], rate: 2,
-     params: {target: spot, eye: camera, cone_min: 0.01, cone_max: 0.03}}
+     params: {target: spot, eye: camera, cone_min: 0.004, cone_max: 0.03}}
   # The manikin's head agent, unchanged, turns the camera with the wrist (at a lower priority
   # than the inverse kinematics).
   - {id: cone, kind: head, actor: robot, dofs: [wrist_1, wrist_2], rate: 3,

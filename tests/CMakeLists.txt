@@ -18,6 +18,7 @@ add_executable(dmu_unit_tests
   unit/test_robot.cpp
   unit/test_bottle.cpp
   unit/test_visibility.cpp
+  unit/test_sightline_property.cpp
   unit/test_display.cpp
   unit/test_agent_runtime.cpp
   unit/test_journal.cpp)

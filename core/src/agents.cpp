@@ -188,14 +188,19 @@ std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, cons
 
 // What the head and visibility agents share: an articulated actor, its eye link and a target.
 // The position of params.target, or of the goal's target when the params name none.
-Eigen::Vector3d target_position(const SessionDescription& d, const AgentSpec& spec,
-                                const YAML::Node& params) {
+const Target& named_target(const SessionDescription& d, const AgentSpec& spec,
+                           const YAML::Node& params) {
   const std::string target_name = params["target"] ? params["target"].as<std::string>()
                                   : d.goal         ? d.goal->target
                                                    : std::string();
   const auto ti = d.model.target_index(target_name);
   if (!ti) throw AgentConfigError("agent '" + spec.id + "': no target ('" + target_name + "')");
-  const Target& t = d.model.targets[*ti];
+  return d.model.targets[*ti];
+}
+
+Eigen::Vector3d target_position(const SessionDescription& d, const AgentSpec& spec,
+                                const YAML::Node& params) {
+  const Target& t = named_target(d, spec, params);
   return Eigen::Vector3d(t.x, t.y, t.z);
 }
 
@@ -264,6 +269,7 @@ VisibilityParams read_visibility(const SessionDescription& d, const AgentSpec& s
   p.actor = v.actor;
   p.eye_link = v.eye_link;
   p.target = v.target;
+  p.target_body = named_target(d, spec, params).body;
   if (params["cone_min"]) p.cone_min = param_number(spec, params["cone_min"], "cone_min");
   if (params["cone_max"]) p.cone_max = param_number(spec, params["cone_max"], "cone_max");
   if (!(p.cone_min > 0 && p.cone_min <= p.cone_max))
@@ -588,7 +594,11 @@ VisibilityAgent::VisibilityAgent(const SessionDescription& d, VisibilityParams p
       environment_bodies_.add(static_cast<std::uint32_t>(statics.triangles.size()),
                               static_cast<int>(b));
       append(statics, *body.mesh);
+      if (body.name == p_.target_body) surface_ = TargetSurface(*body.mesh, p_.target);
     }
+  if (!p_.target_body.empty() && !surface_.has_body())
+    throw AgentConfigError("visibility: the target's body '" + p_.target_body +
+                           "' is no static body of the scene");
   if (!statics.triangles.empty()) environment_.emplace(std::move(statics));
 }
 
@@ -596,10 +606,13 @@ void VisibilityAgent::display(const StateData& state, std::vector<ContactSegment
   lines.clear();
   const Eigen::Isometry3d eye = eye_pose(state.q.at(p_.actor));
   if ((p_.target - eye.translation()).norm() == 0.0) return;
+  const SightRegion region = surface_.region(eye.translation(), p_.target, radius_);
   const CollisionModel cone(make_view_cone(eye.translation(), p_.target, radius_));
   const auto r = collision_length(cone, Eigen::Isometry3d::Identity(), *environment_,
                                   Eigen::Isometry3d::Identity(), /*want_segments=*/true);
-  for (const auto& s : r.segments)
+  std::vector<TriangleIntersection> kept;
+  length_in_front(region, r.segments, &kept);
+  for (const auto& s : kept)
     lines.push_back(ContactSegment{s.a, s.b, -1, environment_bodies_.body_of(s.triangle_b)});
 }
 
@@ -609,16 +622,18 @@ Eigen::Isometry3d VisibilityAgent::eye_pose(const std::vector<double>& q) const 
   return frames[p_.eye_link];
 }
 
-double VisibilityAgent::cone_length(const Eigen::Vector3d& apex) const {
-  const CollisionModel cone(make_view_cone(apex, p_.target, radius_));
-  return collision_length(cone, Eigen::Isometry3d::Identity(), *environment_,
-                          Eigen::Isometry3d::Identity())
-      .length;
+double VisibilityAgent::cone_length(const SightRegion& region) const {
+  const CollisionModel cone(make_view_cone(region.apex, region.target, region.radius));
+  return length_in_front(region, collision_length(cone, Eigen::Isometry3d::Identity(),
+                                                  *environment_, Eigen::Isometry3d::Identity(),
+                                                  /*want_segments=*/true)
+                                     .segments);
 }
 
 double VisibilityAgent::criterion(const Eigen::Vector3d& apex, bool surface) const {
-  return surface ? cone_length(apex)
-                 : sightline_inside_length(*environment_, apex, p_.target, radius_);
+  if ((p_.target - apex).norm() == 0.0) return 0.0;
+  const SightRegion region = surface_.region(apex, p_.target, radius_);
+  return surface ? cone_length(region) : sightline_inside_length(*environment_, region);
 }
 
 void VisibilityAgent::compute(const StateData& state, Contribution& out) {
@@ -628,24 +643,26 @@ void VisibilityAgent::compute(const StateData& state, Contribution& out) {
   radius_ = adapt_cone_radius(
       radius_, axis_inside_cone(eye.linear().col(1), eye.translation(), p_.target, radius_),
       p_.cone_min, p_.cone_max);
-  const double l0 = cone_length(eye.translation());
-  const double inside =
-      sightline_inside_length(*environment_, eye.translation(), p_.target, radius_);
-  // The segment ST itself: a needle of a cone.
-  const CollisionModel needle(make_view_cone(eye.translation(), p_.target,
-                                             1e-4 * (p_.target - eye.translation()).norm(), 3));
-  const bool blocked = collision_length(needle, Eigen::Isometry3d::Identity(), *environment_,
-                                        Eigen::Isometry3d::Identity())
-                           .colliding();
+  // The verdict's sight lines, against the static bodies: to the target, or to the face of its
+  // body.
+  const SightRegion region = surface_.region(eye.translation(), p_.target, radius_);
+  SightRegion segment = region;
+  segment.radius = 0.0;
+  const bool segment_blocked = region.empty() || region_meets(segment, *environment_);
+  const bool blocked = segment_blocked || region_meets(region, *environment_);
+  const double l0 = blocked ? cone_length(region) : 0.0;
+  const double inside = blocked ? sightline_inside_length(*environment_, region) : 0.0;
   out.diagnostics.emplace_back("cone_length", l0);
   out.diagnostics.emplace_back("cone_radius", radius_);
-  out.diagnostics.emplace_back("segment_blocked", blocked ? 1.0 : 0.0);
+  out.diagnostics.emplace_back("segment_blocked", segment_blocked ? 1.0 : 0.0);
+  out.diagnostics.emplace_back("cone_blocked", blocked ? 1.0 : 0.0);
   out.diagnostics.emplace_back("sightline_length", inside);
-  if (l0 == 0.0) return;
+  if (!blocked) return;
   // The gradient of the sight lines' length inside matter; of the surface's intersection line
   // when no sight line is inside (a thin body between them) or none of the differences moves a
   // sight line (it is piecewise smooth: a wall square to the lines gives the same length over a
-  // small step).
+  // small step). A body between the sight lines that crosses no surface gives neither: the
+  // agent has nothing to say, and the verdict names the body.
   auto descend = [&](bool surface) {
     out.deltas.clear();
     for (std::size_t k = 0; k < p_.dofs.size(); ++k) {
@@ -662,7 +679,7 @@ void VisibilityAgent::compute(const StateData& state, Contribution& out) {
     }
   };
   if (inside > 0.0) descend(false);
-  if (out.deltas.empty()) descend(true);
+  if (out.deltas.empty() && l0 > 0.0) descend(true);
 }
 
 IkAgent::IkAgent(const SessionDescription& d, IkAgentParams p)

@@ -170,7 +170,7 @@ class Parser {
     if (const auto targets = root["targets"]) {
       if (!targets.IsSequence()) fail(targets, "targets must be a list");
       for (const auto& t : targets) {
-        only_keys(t, {"name", "position"}, "a target");
+        only_keys(t, {"name", "position", "body"}, "a target");
         Target target;
         target.name = identifier(require(t, "name", "a target"), "target name");
         if (s.model.target_index(target.name)) fail(t, "two targets named '" + target.name + "'");
@@ -180,6 +180,15 @@ class Parser {
         target.x = number(p[0], "target x");
         target.y = number(p[1], "target y");
         if (p.size() == 3) target.z = number(p[2], "target z");
+        if (t["body"]) {
+          target.body = text(t["body"], "target body");
+          bool known = false;
+          for (const auto& b : s.model.bodies)
+            known = known || (b.actor.empty() && b.name == target.body);
+          if (!known)
+            fail(t["body"], "target '" + target.name + "' lies on '" + target.body +
+                                "', which is no body of the environment (name one of its bodies)");
+        }
         s.model.targets.push_back(target);
       }
     }

@@ -36,6 +36,7 @@ msg::SceneDescription to_msg(const SessionDescription& d) {
     tm.y(t.y);
     tm.z(t.z);
     tm.tolerance(t.tolerance);
+    tm.body(t.body);
     m.targets().push_back(tm);
   }
   for (const auto& a : d.agents) {
@@ -92,7 +93,7 @@ SessionDescription from_msg(const msg::SceneDescription& m) {
     d.model.actors.push_back(std::move(a));
   }
   for (const auto& tm : m.targets())
-    d.model.targets.push_back(Target{tm.name(), tm.x(), tm.y(), tm.z(), tm.tolerance()});
+    d.model.targets.push_back(Target{tm.name(), tm.x(), tm.y(), tm.z(), tm.tolerance(), tm.body()});
   for (const auto& am : m.agents())
     d.agents.push_back(
         AgentSpec{am.id(), am.kind(), am.actor(), am.dofs(), am.rate(), am.paused(), am.params()});

@@ -77,9 +77,12 @@ for i in range(6):
 # The flange (DH frame 6), the camera on its side and the probe along its z axis.
 joint("flange", "fixed", parent, "flange", fixed[0], fixed[1])
 link("flange")
-# The camera beside the flange, its y axis aimed at the probe's tip: what the tool touches is
-# in the middle of its view.
-camera_at = (0.0, 0.07, 0.02)
+# The camera on a bracket beside the probe, 12 cm off its axis and 5 cm short of its tip, its y
+# axis aimed at the tip: what the tool touches is in the middle of its view, seen past the probe
+# (23 degrees above the wall). Beside the flange (7 cm off, 10 cm short) it looked at the tip
+# through the probe. On the flange's -y side: on +y the folded arm carries it below the top of
+# robot-wall's cabinet on the way in, and the visibility agent holds the cart back.
+camera_at = (0.0, -0.12, 0.07)
 camera_tilt = math.atan2(probe - camera_at[2], -camera_at[1])  # Rx takes y to (0, cos, sin)
 joint("camera_mount", "fixed", "flange", "camera", camera_at, (camera_tilt, 0, 0))
 link("camera", [('<box size="0.05 0.06 0.04"/>', (0, -0.01, 0), (0, 0, 0))])

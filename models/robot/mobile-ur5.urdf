@@ -58,7 +58,7 @@
   <link name="flange">
   </link>
   <joint name="camera_mount" type="fixed">
-    <parent link="flange"/><child link="camera"/><origin xyz="0.000000 0.070000 0.020000" rpy="2.181522291184 0.000000000000 0.000000000000"/>
+    <parent link="flange"/><child link="camera"/><origin xyz="0.000000 -0.120000 0.070000" rpy="0.394791119700 0.000000000000 0.000000000000"/>
   </joint>
   <link name="camera">
     <collision><origin xyz="0.000000 -0.010000 0.000000" rpy="0.000000000000 0.000000000000 0.000000000000"/><geometry><box size="0.05 0.06 0.04"/></geometry></collision>

@@ -29,7 +29,7 @@ environment:
   - {name: belly, box: {size: [3.6000, 4.0000, 0.0500]}, pose: {xyz: [0.0000, 0.5000, -0.8750]}}
   - {name: side-left, box: {size: [0.0500, 4.0000, 2.8500]}, pose: {xyz: [-1.8250, 0.5000, 0.5750]}}
   - {name: side-right, box: {size: [0.0500, 4.0000, 2.8500]}, pose: {xyz: [1.8250, 0.5000, 0.5750]}}
-  - {name: equipment, box: {size: [0.3000, 0.3000, 0.3900]}, pose: {xyz: [0.4500, 0.9500, -0.6550]}}
+  - {name: equipment, box: {size: [0.3000, 0.3000, 0.4000]}, pose: {xyz: [0.4500, 0.9500, -0.6500]}}
   - {name: clutter-0, box: {size: [0.3000, 0.3000, 0.3953]}, pose: {xyz: [-0.5285, -0.6871, -0.6524]}}
   - {name: clutter-1, box: {size: [0.3000, 0.3000, 0.3097]}, pose: {xyz: [-1.2827, 0.6220, -0.6951]}}
   - {name: clutter-2, box: {size: [0.3000, 0.3000, 0.2112]}, pose: {xyz: [-1.3260, 0.5253, -0.7444]}}
@@ -43,7 +43,7 @@ actors:
       - {name: theta, type: rotational, continuous: true}
     start: {x: 0.30, y: -1.00, theta: 0}
 targets:
-  - {name: element, position: [0.4500, 0.9500, -0.4500]}
+  - {name: element, position: [0.4500, 0.9500, -0.4500], body: equipment}
   - {name: via-0, position: [-0.6000, -0.7000, 0]}
 # Success: the segment eye-target and the cone of 2 cm cross nothing, the target within 35 deg
 # of the vision axis (the eyes' vertical reach, DELMIA Human Builder), the eye within the working

@@ -56,6 +56,26 @@ TEST(Scenario, ParsesUnitsDefaultsAndAgents) {
   EXPECT_DOUBLE_EQ(s.goal->tolerance, 0.05);
 }
 
+// A target may name the static body it lies on; an unknown body, or an actor's, is refused.
+TEST(Scenario, ATargetNamesTheStaticBodyItLiesOn) {
+  const std::string with_env =
+      with("targets:\n", "environment:\n  - {name: table, box: {size: [1, 1, 0.1]}}\ntargets:\n");
+  const std::string text = with_env;
+  std::string on = text;
+  on.replace(on.find("position: [1, 0]}"), 17, "position: [1, 0], body: table}");
+  const Scenario s = parse_scenario(on, "t.yaml");
+  EXPECT_EQ(s.model.targets[0].body, "table");
+  EXPECT_EQ(parse_scenario(text, "t.yaml").model.targets[0].body, "");
+  std::string unknown = text;
+  unknown.replace(unknown.find("position: [1, 0]}"), 17, "position: [1, 0], body: chair}");
+  expect_error(unknown, "no body of the environment");
+  std::string carried = text;
+  carried.replace(carried.find("    start: {x: 0.5"), 0,
+                  "    geometry:\n      - {name: tray, box: {size: [0.1, 0.1, 0.1]}}\n");
+  carried.replace(carried.find("position: [1, 0]}"), 17, "position: [1, 0], body: tray}");
+  expect_error(carried, "no body of the environment");
+}
+
 TEST(Scenario, BuiltInScenarioIsValid) {
   const Scenario s = builtin_scenario("planar-mobile");
   EXPECT_EQ(s.name, "planar-mobile");

@@ -43,6 +43,8 @@ struct Target {
   double y = 0.0;
   double z = 0.0;
   double tolerance = 0.0;
+  // The static body the target lies on (empty: none): the sight lines end at its face.
+  std::string body = {};
 };
 
 // Success criterion of the skeleton's tasks: the actor's position DOFs (those named x, y, z)

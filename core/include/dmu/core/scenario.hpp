@@ -48,7 +48,8 @@ struct ComfortRange {
 };
 
 // Success of a visibility check (paper §III-IV): from the actor's eye, the segment to the
-// target and the cone of radius cone_min around it cross no static body, the target lies in
+// target and the cone of radius cone_min around it meet no body, up to the target
+// (VisibilityCheck, visibility.hpp, says which bodies count), the target lies in
 // the field of view (within field_of_view of the vision axis y_s: what the eyes reach without
 // moving the head), the eye is within max_distance of the target across the floor (a working
 // place, not a glimpse from the far end of the bay), and the actor collides with nothing (its
