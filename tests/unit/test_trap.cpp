@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -108,6 +109,34 @@ TEST(Trap, AClosedTrapIsALocalMinimumThatNamesTheLid) {
   std::stringstream text;
   text << json.rdbuf();
   EXPECT_NE(text.str().find("\"lid\""), std::string::npos);
+}
+
+// Random variants with a small cube just over the element (tests/scenarios/generate-traps.sh:
+// 2-20 mm, 1-10 mm above it): never a success, and the verdict names the cube. Without the
+// cube the same variant succeeds, so the cube is what hides the element.
+TEST(Trap, ASmallOccluderJustOverTheTargetHidesIt) {
+  int variants = 0;
+  for (int k = 0;; ++k) {
+    const fs::path file =
+        fs::path(DMU_TEST_SCENARIOS) / ("trap-occluded-" + std::to_string(k) + ".yaml");
+    if (!fs::exists(file)) break;
+    ++variants;
+    const Scenario s = load_scenario(file);
+    const TrapRun r = run(s, s.name);
+    EXPECT_NE(r.result.reason, StopReason::TargetReached) << s.name;
+    EXPECT_NE(exit_code(s, r.result), 0) << s.name;
+    ASSERT_TRUE(r.result.visibility) << s.name;
+    const auto& v = *r.result.visibility;
+    EXPECT_FALSE(v.visible()) << s.name;
+    EXPECT_FALSE(v.cone_free) << s.name;
+    EXPECT_NE(std::find(v.blockers.begin(), v.blockers.end(), "occluder"), v.blockers.end())
+        << s.name;
+    Scenario open = s;
+    std::erase_if(open.model.bodies, [](const Body& b) { return b.name == "occluder"; });
+    ASSERT_EQ(open.model.bodies.size() + 1, s.model.bodies.size());
+    expect_success(open, run(open, s.name + "-open"));
+  }
+  EXPECT_GE(variants, 4);
 }
 
 // An intermediate target (the paper's operator help) is passed before the target.
