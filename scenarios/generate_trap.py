@@ -108,6 +108,7 @@ actors:
       - {name: y, type: translational, lower: -1.2, upper: 2.2}
       - {name: theta, type: rotational, continuous: true}
     start: {x: %.2f, y: %.2f, theta: 0}
+    support: {links: [left_foot, right_foot], tolerance: 0.01}  # no standing over the trap
 targets:
 %s
 # Success: the segment eye-target and the cone of 2 cm meet nothing up to the equipment's face

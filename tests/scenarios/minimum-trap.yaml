@@ -50,6 +50,7 @@ actors:
       - {name: y, type: translational, lower: -1.2, upper: 2.2}
       - {name: theta, type: rotational, continuous: true}
     start: {x: 0.30, y: -1.00, theta: 0}
+    support: {links: [left_foot, right_foot], tolerance: 0.01}
 targets:
   - {name: element, position: [0.4500, 0.9500, -0.4500], body: equipment}
 # Success: the segment eye-target and the cone of 2 cm cross nothing, the target within 35 deg

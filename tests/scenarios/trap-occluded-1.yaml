@@ -30,6 +30,7 @@ actors:
       - {name: y, type: translational, lower: -1.2, upper: 2.2}
       - {name: theta, type: rotational, continuous: true}
     start: {x: -0.29, y: -0.90, theta: 0}
+    support: {links: [left_foot, right_foot], tolerance: 0.01}  # no standing over the trap
 targets:
   - {name: element, position: [0.3320, 0.7410, -0.4320], body: equipment}
 # Success: the segment eye-target and the cone of 2 cm meet nothing up to the equipment's face
