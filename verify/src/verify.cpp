@@ -319,9 +319,13 @@ class Comparer {
     success_ = visible_;
     std::string blockers = w.blocked_by.empty() ? "nothing" : join(w.blocked_by);
     if (!w.maybe_blocked_by.empty()) blockers += "; within the margin: " + join(w.maybe_blocked_by);
+    std::string per_body;
+    for (const auto& [name, n] : w.rays_blocked_by)
+      per_body += (per_body.empty() ? "" : ", ") + name + " " + std::to_string(n);
     const std::string rays = std::to_string(w.blocked_rays) + " of " + std::to_string(w.rays) +
                              " rays blocked (" + std::to_string(w.marginal_rays) +
-                             " within the margin)";
+                             " within the margin)" +
+                             (per_body.empty() ? std::string() : " - by " + per_body);
     if (const auto c = claims_.get<bool>("segment_free"))
       add("segment_free", *c, to_json(segment), agrees(*c, segment),
           "the eye -> target segment, to " + fixed(opt_.target_gap * 1000, 1) +
@@ -331,7 +335,8 @@ class Comparer {
     if (const auto c = claims_.get<bool>("cone_free"))
       add("cone_free", *c, to_json(cone), agrees(*c, cone),
           "the cone of " + fixed(task.cone_min * 1000, 1) + " mm around the target: " + rays +
-              "; blocked by " + blockers);
+              "; within the margin or between the rays: " +
+              (w.maybe_blocked_by.empty() ? std::string("none") : join(w.maybe_blocked_by)));
     if (const auto c = claims_.get<bool>("in_view"))
       add("in_view", *c, to_json(in_view), agrees(*c, in_view),
           "gaze " + fixed(w.gaze_angle_deg, 2) + " deg off the eye's y axis (field of view " +
@@ -599,6 +604,7 @@ Json to_json(const Verification& v) {
                  {"cone_free", w.cone_free},
                  {"cone_marginal", w.cone_marginal},
                  {"blocked_by", w.blocked_by},
+                 {"rays_blocked_by", w.rays_blocked_by},
                  {"maybe_blocked_by", w.maybe_blocked_by},
                  {"gaze_angle_deg", w.gaze_angle_deg},
                  {"in_view", w.in_view},

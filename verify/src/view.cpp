@@ -188,7 +188,10 @@ ViewFindings check_view(const Scene& scene, const Configuration& q, std::uint64_
     for (std::size_t b : near) {
       double before = 0.0;
       const RayState s = cast_ray(bodies[b], poses[b], eye, ends[k], opt, &before);
-      if (s == RayState::Blocked) blocked_by.insert(bodies[b].name);
+      if (s == RayState::Blocked) {
+        blocked_by.insert(bodies[b].name);
+        ++f.rays_blocked_by[bodies[b].name];
+      }
       if (k == 0 && s != RayState::Clear)
         f.segment_blocked_by.push_back(bodies[b].name + " " + fixed_mm(before) +
                                        " before the target" +

@@ -25,6 +25,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <ostream>
@@ -99,8 +100,9 @@ struct ViewFindings {
   bool segment_free = true, segment_marginal = false;
   std::vector<std::string> segment_blocked_by;  // "body 26.0 mm before the target"
   bool cone_free = true, cone_marginal = false;
-  std::vector<std::string> blocked_by;        // a ray blocked for certain
-  std::vector<std::string> maybe_blocked_by;  // within the margin, or between the rays
+  std::vector<std::string> blocked_by;         // a ray blocked for certain
+  std::map<std::string, int> rays_blocked_by;  // how many rays each of them blocks
+  std::vector<std::string> maybe_blocked_by;   // within the margin, or between the rays
   double gaze_angle_deg = 0.0;
   bool in_view = false;
   double eye_distance = 0.0;  // metres, across the floor
