@@ -2,6 +2,9 @@
 # attraction alone ends colliding; with repulsion (at rate 1, so that it dominates the
 # attraction at rate 2, as in the paper) the box ends collision-free near the target.
 name: box-in-obstacle
+# The box starts inside the obstacle: the test is the repulsion freeing it, so the path
+# collides from tick 0 (the verdict's path line says so) without counting against it.
+allow_path_collisions: true
 mode: lockstep
 delta_pos: 0.005
 delta_or: 1

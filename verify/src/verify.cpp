@@ -455,9 +455,13 @@ class Comparer {
       add("result", *result, to_json(success_), agrees(reached, success_),
           "the task's criterion at the final row (tick " + std::to_string(final_tick_) + ")");
     if (reached && code && *code == 0) {
-      const Tri found = both({success_, path_tri()});
+      // allow_path_collisions: the paper's own criterion, collisions on the way do not count.
+      const Tri found = sc.allow_path_collisions ? success_ : both({success_, path_tri()});
       add("success", "exit code 0, target reached", to_json(found), agrees(true, found),
-          "a success needs the criterion at the end and a collision-free path: " + path_text());
+          sc.allow_path_collisions
+              ? "allow_path_collisions: only the criterion at the end counts (" + path_text() + ")"
+              : "a success needs the criterion at the end and a collision-free path: " +
+                    path_text());
     }
   }
 
