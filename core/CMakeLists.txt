@@ -21,6 +21,7 @@ configure_file(src/builtin_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_s
 add_library(dmu_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp
   src/model.cpp
+  src/orientation.cpp
   src/blackboard.cpp
   src/scenario.cpp
   src/agents.cpp

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <array>
 #include <atomic>
 #include <charconv>
 #include <chrono>
@@ -237,7 +238,8 @@ int main(int argc, char** argv) {
       "  pause ID | work ID                  stop scheduling an agent / schedule it again\n"
       "  rate ID N                           the agent acts every N-th tick (N >= 1)\n"
       "  deltas [--pos M] [--or DEG]         step lengths; the one not given is kept\n"
-      "  target add (NAME | X Y [Z]) [--actor A] [--tolerance M]\n"
+      "  target add (NAME | X Y [Z]) [--actor A] [--tolerance M] [--rpy R P Y]\n"
+      "             [--orientation-tolerance DEG]   --rpy: roll pitch yaw in degrees\n"
       "  target remove (INDEX | all) [--actor A]\n"
       "  targets                             the intermediate targets\n"
       "  move [ACTOR] DOF=VALUE...           e.g. move mobile x=1.5 theta=30deg\n"
@@ -290,6 +292,16 @@ int main(int argc, char** argv) {
   target_add->add_option("--actor", actor, "the actor (default: the only one, or the goal's)");
   target_add->add_option("--tolerance", tolerance_text,
                          "metres within which it counts as reached (default: the goal's)");
+  std::vector<std::string> rpy_text;
+  std::string orientation_tolerance_text;
+  target_add
+      ->add_option("--rpy", rpy_text,
+                   "roll pitch yaw in degrees (R = Rz(yaw) Ry(pitch) Rx(roll)): reached only "
+                   "with the actor turned so (default: a NAME's orientation, else none)")
+      ->expected(3);
+  target_add->add_option("--orientation-tolerance", orientation_tolerance_text,
+                         "degrees within which the orientation counts as reached (default: "
+                         "the goal's, else 5)");
   auto* target_remove = target->add_subcommand("remove", "remove intermediate targets");
   target_remove->add_option("WHICH", which, "INDEX (as `targets` shows it) or all")->required();
   target_remove->add_option("--actor", actor, "only this actor's (default: every actor's)");
@@ -371,6 +383,21 @@ int main(int argc, char** argv) {
         c.tolerance = finite_number(tolerance_text, "--tolerance");
         if (c.tolerance == 0.0)
           throw BadInput("--tolerance must be > 0 (leave it out for the goal's tolerance)");
+      }
+      if (!rpy_text.empty()) {
+        std::array<double, 3> rpy{};
+        for (std::size_t k = 0; k < 3; ++k)
+          rpy[k] = finite_number(rpy_text[k], std::string("--rpy ") + "RPY"[k]) * std::numbers::pi /
+                   180.0;
+        c.orientation = rpy;
+      }
+      if (!orientation_tolerance_text.empty()) {
+        c.orientation_tolerance =
+            finite_number(orientation_tolerance_text, "--orientation-tolerance") *
+            std::numbers::pi / 180.0;
+        if (c.orientation_tolerance == 0.0)
+          throw BadInput(
+              "--orientation-tolerance must be > 0 (leave it out for the goal's tolerance)");
       }
       return ctl.send(c);
     }

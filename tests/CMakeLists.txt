@@ -20,7 +20,8 @@ add_executable(dmu_unit_tests
   unit/test_visibility.cpp
   unit/test_display.cpp
   unit/test_agent_runtime.cpp
-  unit/test_journal.cpp)
+  unit/test_journal.cpp
+  unit/test_orientation.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
@@ -29,6 +30,11 @@ target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"
   DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios"
   DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
 gtest_discover_tests(dmu_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
+
+# The DDS adapter's conversions (no participant is created: the IDL types only).
+add_executable(dmu_convert_tests unit/test_convert.cpp)
+target_link_libraries(dmu_convert_tests PRIVATE dmu::dds GTest::gtest_main dmu::warnings)
+gtest_discover_tests(dmu_convert_tests PROPERTIES LABELS unit TIMEOUT 60)
 
 # Integration: real dmu-blackboard and dmu-agent processes over Fast DDS, one domain per test.
 add_executable(dmu_integration_tests integration/test_processes.cpp integration/test_ctl.cpp)

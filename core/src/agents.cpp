@@ -7,7 +7,9 @@
 #include <numbers>
 
 #include "agent_params.hpp"
+#include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
+#include "dmu/core/orientation.hpp"
 #include "dmu/core/visibility.hpp"
 
 namespace dmu {
@@ -105,6 +107,7 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
     p.target_x = d.model.targets[*ti].x;
     p.target_y = d.model.targets[*ti].y;
     p.target_z = d.model.targets[*ti].z;
+    p.target_orientation = d.model.targets[*ti].orientation;
   }
   if (const auto via = params["via"]) {
     if (!via.IsSequence())
@@ -133,16 +136,29 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
   p.z = driven("z");
   p.theta = driven("theta");
   if (!p.theta && (p.theta = driven("yaw"))) p.heading = "yaw";
-  if (!p.x && !p.y && !p.z && !p.theta)
+  const char* rpy_names[3] = {"roll", "pitch", "yaw"};
+  for (std::size_t k = 0; k < 3; ++k) {
+    p.rpy_dofs[k] = actor.dof_index(rpy_names[k]);
+    if (k == 2 && !p.rpy_dofs[k]) p.rpy_dofs[k] = actor.dof_index("theta");
+    if (p.rpy_dofs[k] && *p.rpy_dofs[k] >= actor.root_dof_count()) p.rpy_dofs[k].reset();
+    if (p.rpy_dofs[k]) p.rpy_names[k] = actor.dofs[*p.rpy_dofs[k]].name;
+    p.rpy_driven[k] = p.rpy_dofs[k] && (driven(rpy_names[k]) || (k == 2 && p.theta));
+  }
+  p.spatial = p.rpy_dofs[0] || p.rpy_dofs[1];
+  if (!p.x && !p.y && !p.z && !p.theta && !p.rpy_driven[0] && !p.rpy_driven[1])
     throw AgentConfigError(
         "agent '" + spec.id +
-        "' (attraction) drives none of the DOFs x, y, z, theta/yaw of its actor");
+        "' (attraction) drives none of the DOFs x, y, z, roll, pitch, theta/yaw of its actor");
   const bool has_position = actor.dof_index("x") || actor.dof_index("y") || actor.dof_index("z");
   if (!has_position || (p.theta && !(actor.dof_index("x") && actor.dof_index("y"))))
     throw AgentConfigError("agent '" + spec.id + "' (attraction): actor '" + actor.name +
                            "' needs DOFs x and y");
   if (p.theta && actor.dofs[*p.theta].kind != DofKind::Rotational)
     throw AgentConfigError("agent '" + spec.id + "': its heading DOF must be rotational");
+  for (std::size_t k = 0; k < 3; ++k)
+    if (p.rpy_driven[k] && actor.dofs[*p.rpy_dofs[k]].kind != DofKind::Rotational)
+      throw AgentConfigError("agent '" + spec.id + "': DOF '" + actor.dofs[*p.rpy_dofs[k]].name +
+                             "' must be rotational");
   if (params["standoff"]) {
     p.standoff = param_number(spec, params["standoff"], "standoff");
     if (p.standoff < 0) throw AgentConfigError("agent '" + spec.id + "': standoff must be >= 0");
@@ -465,6 +481,17 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
       waypoint != state.waypoints.end() ? offset(waypoint->x, waypoint->y, waypoint->z)
       : via ? offset(p_.via[next_via_][0], p_.via[next_via_][1], p_.via[next_via_][2])
             : offset(tx, ty, tz);
+  // The orientation to end in: the waypoint's, or the target's (the agent's own via targets
+  // and a followed actor have none).
+  Rpy goal_rpy{0.0, 0.0, 0.0};
+  bool oriented = false;
+  const std::optional<Rpy>& wanted_rpy = waypoint != state.waypoints.end() ? waypoint->orientation
+                                         : via || p_.follow_actor          ? std::optional<Rpy>()
+                                                                           : p_.target_orientation;
+  if (wanted_rpy) {
+    goal_rpy = *wanted_rpy;
+    oriented = true;
+  }
   if (waypoint != state.waypoints.end()) out.diagnostics.emplace_back("waypoint", 1.0);
   const double ux = u.x(), uy = u.y(), uz = u.z();
   const double distance = u.norm();
@@ -474,19 +501,50 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
   // Toward the target until `standoff` from it; back off if closer. Intermediate targets
   // are passed through.
   const double error = distance - (via ? 0.0 : p_.standoff);
-  if (std::abs(error) > pos_band && distance > 0.0) {
+  const bool arrived = !(std::abs(error) > pos_band && distance > 0.0);
+  if (!arrived) {
     const double sign = error > 0 ? 1.0 : -1.0;
     if (p_.x) out.deltas.emplace_back("x", sign * ux);
     if (p_.y) out.deltas.emplace_back("y", sign * uy);
     if (p_.z) out.deltas.emplace_back("z", sign * uz);
   }
-  if (p_.theta && std::hypot(ux, uy) > pos_band) {
+  const double heading_band = p_.heading_deadband.value_or(0.5 * state.delta_or);
+  if (oriented && p_.spatial) {
+    // The shortest rotation to the goal orientation, as roll/pitch/yaw rates; the blackboard
+    // scales the rotational part to Δor.
+    Rpy now{0.0, 0.0, 0.0};
+    for (std::size_t k = 0; k < 3; ++k)
+      if (p_.rpy_dofs[k]) now[k] = q[*p_.rpy_dofs[k]];
+    out.diagnostics.emplace_back(
+        "orientation_error", rotation_angle(rotation_rpy(now[0], now[1], now[2]),
+                                            rotation_rpy(goal_rpy[0], goal_rpy[1], goal_rpy[2])));
+    if (state.moves != moves_) {  // a control moved it: the shortest rotation from there
+      moves_ = state.moves;
+      turner_.reset();
+    }
+    if (const auto rates =
+            turner_.direction(now, goal_rpy, state.delta_or, heading_band, p_.rpy_driven)) {
+      // Relative to the largest: what is left at rounding level is no direction.
+      const double largest = rates->cwiseAbs().maxCoeff();
+      for (std::size_t k = 0; k < 3; ++k) {
+        const double r = (*rates)[static_cast<Eigen::Index>(k)];
+        if (p_.rpy_driven[k] && std::abs(r) > 1e-12 * largest)
+          out.deltas.emplace_back(p_.rpy_names[k], r);
+      }
+    }
+    return;
+  }
+  std::optional<double> wanted;
+  if (oriented && arrived) {
+    wanted = goal_rpy[2];  // planar and there: the target's own heading
+  } else if (std::hypot(ux, uy) > pos_band) {
     // Heading that makes y_m = (-sin θ, cos θ) collinear with u.
-    const double wanted = std::atan2(-ux, uy);
-    const double error = wrap_angle(wanted - q[*p_.theta]);
+    wanted = std::atan2(-ux, uy);
+  }
+  if (p_.theta && wanted) {
+    const double error = wrap_angle(*wanted - q[*p_.theta]);
     out.diagnostics.emplace_back("heading_error", error);
-    if (std::abs(error) > p_.heading_deadband.value_or(0.5 * state.delta_or))
-      out.deltas.emplace_back(p_.heading, error);
+    if (std::abs(error) > heading_band) out.deltas.emplace_back(p_.heading, error);
   }
 }
 

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "dmu/core/orientation.hpp"
+
 namespace dmu {
 
 std::string_view to_string(Refusal r) {
@@ -201,9 +203,11 @@ SubmitResult Blackboard::submit(const Contribution& c) {
   for (const auto& w : c.waypoints) {
     if (w.label.size() > lim.max_name_length)
       return refuse(Refusal::Oversize, "a waypoint label is too long");
-    if (!std::isfinite(w.x) || !std::isfinite(w.y) || !std::isfinite(w.z) ||
-        !std::isfinite(w.tolerance))
-      return refuse(Refusal::NonFinite, "waypoint '" + w.label + "'");
+    bool finite = std::isfinite(w.x) && std::isfinite(w.y) && std::isfinite(w.z) &&
+                  std::isfinite(w.tolerance) && std::isfinite(w.orientation_tolerance);
+    if (w.orientation)
+      for (double v : *w.orientation) finite = finite && std::isfinite(v);
+    if (!finite) return refuse(Refusal::NonFinite, "waypoint '" + w.label + "'");
   }
   if (c.tick < tick_)
     return refuse(Refusal::StaleTick,
@@ -316,8 +320,7 @@ StepReport Blackboard::step() {
       return w.actor == model_.actors[a].name;
     });
     if (it == waypoints_.end()) continue;
-    const double d = waypoint_distance(*it);
-    if (d > it->tolerance) {
+    if (!waypoint_within(*it)) {
       it->armed = true;
     } else if (it->armed) {
       report.waypoints_reached.push_back(*it);
@@ -354,6 +357,18 @@ double Blackboard::waypoint_distance(const Waypoint& w) const {
   return std::sqrt(sum);
 }
 
+double Blackboard::waypoint_orientation_error(const Waypoint& w) const {
+  if (!w.orientation) return 0.0;
+  const auto a = model_.actor_index(w.actor);
+  assert(a);
+  return orientation_error(model_.actors[*a], q_[*a], *w.orientation);
+}
+
+bool Blackboard::waypoint_within(const Waypoint& w) const {
+  return waypoint_distance(w) <= w.tolerance &&
+         waypoint_orientation_error(w) <= w.orientation_tolerance;
+}
+
 void Blackboard::add_waypoint(Waypoint w) {
   const auto a = model_.actor_index(w.actor);
   if (!a) throw std::invalid_argument("unknown actor '" + w.actor + "'");
@@ -364,10 +379,20 @@ void Blackboard::add_waypoint(Waypoint w) {
     throw std::invalid_argument("the waypoint's position must be finite");
   if (!finite_positive(w.tolerance))
     throw std::invalid_argument("the waypoint's tolerance must be finite and > 0");
+  if (w.orientation) {
+    if (!valid_orientation(*w.orientation))
+      throw std::invalid_argument(
+          "the waypoint's roll, pitch and yaw must be finite and within one turn (2 pi)");
+    if (const std::string why = orientation_unreachable(actor, *w.orientation); !why.empty())
+      throw std::invalid_argument("the waypoint's orientation cannot be reached: " + why);
+  }
+  if (!valid_orientation_tolerance(w.orientation_tolerance))
+    throw std::invalid_argument(
+        "the waypoint's orientation tolerance must be finite, > 0 and at most 180 degrees");
   if (waypoints_.size() >= params_.limits.max_waypoints)
     throw std::invalid_argument("there are already " + std::to_string(waypoints_.size()) +
                                 " intermediate targets, the most the blackboard keeps");
-  w.armed = waypoint_distance(w) > w.tolerance;
+  w.armed = !waypoint_within(w);
   waypoints_.push_back(std::move(w));
 }
 

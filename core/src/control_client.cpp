@@ -1,5 +1,6 @@
 #include "dmu/core/control_client.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -121,8 +122,14 @@ std::string alive_cell(const AgentRow& a) {
 
 std::string format_waypoints(const std::vector<Waypoint>& waypoints) {
   if (waypoints.empty()) return "no intermediate targets\n";
-  Table t({"#", "ACTOR", "X", "Y", "Z", "TOL", "LABEL", "ARMED"},
-          {true, false, true, true, true, true, false, false});
+  // The orientation columns only when some target has one: most have none.
+  const bool oriented = std::any_of(waypoints.begin(), waypoints.end(),
+                                    [](const Waypoint& w) { return w.orientation.has_value(); });
+  Table t = oriented
+                ? Table({"#", "ACTOR", "X", "Y", "Z", "TOL", "RPY(DEG)", "OTOL", "LABEL", "ARMED"},
+                        {true, false, true, true, true, true, false, true, false, false})
+                : Table({"#", "ACTOR", "X", "Y", "Z", "TOL", "LABEL", "ARMED"},
+                        {true, false, true, true, true, true, false, false});
   // The index is the one `target remove INDEX --actor A` takes: counted per actor.
   std::vector<std::pair<std::string, int>> per_actor;
   for (const auto& w : waypoints) {
@@ -134,8 +141,20 @@ std::string format_waypoints(const std::vector<Waypoint>& waypoints) {
         found = true;
       }
     if (!found) per_actor.emplace_back(w.actor, 1);
-    t.add({std::to_string(index), w.actor, number(w.x), number(w.y), number(w.z),
-           number(w.tolerance), w.label.empty() ? "-" : w.label, w.armed ? "yes" : "no"});
+    constexpr double deg = 180.0 / std::numbers::pi;
+    const std::string rpy = w.orientation ? number((*w.orientation)[0] * deg) + "/" +
+                                                number((*w.orientation)[1] * deg) + "/" +
+                                                number((*w.orientation)[2] * deg)
+                                          : "-";
+    std::vector<std::string> row = {std::to_string(index), w.actor,     number(w.x),
+                                    number(w.y),           number(w.z), number(w.tolerance)};
+    if (oriented) {
+      row.push_back(rpy);
+      row.push_back(w.orientation ? number(w.orientation_tolerance * deg) : "-");
+    }
+    row.push_back(w.label.empty() ? "-" : w.label);
+    row.push_back(w.armed ? "yes" : "no");
+    t.add(std::move(row));
   }
   return "intermediate targets (the first of an actor is its active one):\n" + t.str("  ");
 }

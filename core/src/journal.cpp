@@ -94,6 +94,10 @@ CREATE TABLE waypoint (
   tolerance ANY NOT NULL,
   label TEXT NOT NULL,
   armed INTEGER NOT NULL,
+  roll ANY,
+  pitch ANY,
+  yaw ANY,
+  orientation_tolerance ANY NOT NULL,
   PRIMARY KEY (tick, position)
 ) STRICT, WITHOUT ROWID;
 CREATE TABLE contribution (
@@ -118,6 +122,10 @@ CREATE TABLE contribution_waypoint (
   tolerance ANY NOT NULL,
   label TEXT NOT NULL,
   armed INTEGER NOT NULL,
+  roll ANY,
+  pitch ANY,
+  yaw ANY,
+  orientation_tolerance ANY NOT NULL,
   PRIMARY KEY (contribution, position)
 ) STRICT, WITHOUT ROWID;
 CREATE TABLE control (
@@ -137,7 +145,9 @@ CREATE TABLE control (
   tolerance ANY,
   "index" INTEGER NOT NULL,
   applied INTEGER NOT NULL,
-  answer TEXT NOT NULL
+  answer TEXT NOT NULL,
+  orientation BLOB NOT NULL,
+  orientation_tolerance ANY
 ) STRICT;
 CREATE INDEX control_by_tick ON control (tick);
 CREATE TABLE event (
@@ -507,6 +517,27 @@ std::optional<std::uint64_t> read_last_tick(sqlite3* db, const std::filesystem::
   return column_optional_u64(st.get(), 0);
 }
 
+// A waypoint's columns: actor, x, y, z, tolerance, label, armed, roll, pitch, yaw (all NULL:
+// no orientation), orientation_tolerance.
+Waypoint waypoint_row(sqlite3_stmt* st, const std::filesystem::path& file) {
+  Waypoint w;
+  w.actor = column_text(st, 0);
+  w.x = sqlite3_column_double(st, 1);
+  w.y = sqlite3_column_double(st, 2);
+  w.z = sqlite3_column_double(st, 3);
+  w.tolerance = sqlite3_column_double(st, 4);
+  w.label = column_text(st, 5);
+  w.armed = sqlite3_column_int(st, 6) != 0;
+  const auto roll = column_optional_double(st, 7), pitch = column_optional_double(st, 8),
+             yaw = column_optional_double(st, 9);
+  if (roll && pitch && yaw)
+    w.orientation = std::array<double, 3>{*roll, *pitch, *yaw};
+  else if (roll || pitch || yaw)
+    throw Corrupt(file, "a waypoint with part of an orientation");
+  w.orientation_tolerance = sqlite3_column_double(st, 10);
+  return w;
+}
+
 // The statements that read the rows a tick refers to, shared by the reader and a resume.
 struct ListReaders {
   Statement settings;
@@ -516,9 +547,10 @@ struct ListReaders {
       : settings(prepare(db, file,
                          "SELECT agent, rate, paused FROM agent_setting WHERE tick = ?1 "
                          "ORDER BY agent")),
-        waypoints(prepare(db, file,
-                          "SELECT actor, x, y, z, tolerance, label, armed FROM waypoint "
-                          "WHERE tick = ?1 ORDER BY position")) {}
+        waypoints(
+            prepare(db, file,
+                    "SELECT actor, x, y, z, tolerance, label, armed, roll, pitch, yaw, "
+                    "orientation_tolerance FROM waypoint WHERE tick = ?1 ORDER BY position")) {}
 
   std::vector<AgentSetting> read_settings(sqlite3* db, const std::filesystem::path& file,
                                           const JournalSession& session, std::uint64_t tick) {
@@ -543,17 +575,8 @@ struct ListReaders {
     std::vector<Waypoint> out;
     const Use use(waypoints);
     bind_u64(*use, 1, tick);
-    while (step_row(db, file, *use, "reading the waypoints")) {
-      Waypoint w;
-      w.actor = column_text(*use, 0);
-      w.x = sqlite3_column_double(*use, 1);
-      w.y = sqlite3_column_double(*use, 2);
-      w.z = sqlite3_column_double(*use, 3);
-      w.tolerance = sqlite3_column_double(*use, 4);
-      w.label = column_text(*use, 5);
-      w.armed = sqlite3_column_int(*use, 6) != 0;
-      out.push_back(std::move(w));
-    }
+    while (step_row(db, file, *use, "reading the waypoints"))
+      out.push_back(waypoint_row(*use, file));
     return out;
   }
 };
@@ -586,6 +609,12 @@ void append_waypoint_rows(sqlite3* db, const std::filesystem::path& file, sqlite
     sqlite3_bind_double(st, 7, w.tolerance);
     bind_text(st, 8, w.label);
     bind(st, 9, w.armed ? 1 : 0);
+    for (int k = 0; k < 3; ++k)
+      bind_optional(st, 10 + k,
+                    w.orientation
+                        ? std::optional<double>((*w.orientation)[static_cast<std::size_t>(k)])
+                        : std::nullopt);
+    sqlite3_bind_double(st, 13, w.orientation_tolerance);
     step_done(db, file, st, "writing a waypoint");
   }
   sqlite3_reset(st);
@@ -660,18 +689,23 @@ struct Journal::Impl {
     insert_setting = prepare(d, file, "INSERT INTO agent_setting VALUES (?1, ?2, ?3, ?4)");
     delete_waypoints = prepare(d, file, "DELETE FROM waypoint WHERE tick = ?1");
     insert_waypoint =
-        prepare(d, file, "INSERT INTO waypoint VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+        prepare(d, file,
+                "INSERT INTO waypoint VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, "
+                "?13)");
     insert_contribution = prepare(d, file,
                                   "INSERT INTO contribution (tick, agent, actor, origin, "
                                   "delta_dofs, delta_values, diagnostic_names, "
                                   "diagnostic_values) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
     insert_contribution_waypoint = prepare(
-        d, file, "INSERT INTO contribution_waypoint VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+        d, file,
+        "INSERT INTO contribution_waypoint VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
+        "?12, ?13)");
     insert_control = prepare(d, file,
                              "INSERT INTO control (tick, issuer, command_id, command, agent, "
                              "rate, delta_pos, delta_or, actor, target, dofs, \"values\", "
-                             "tolerance, \"index\", applied, answer) VALUES (?1, ?2, ?3, ?4, ?5, "
-                             "?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)");
+                             "tolerance, \"index\", applied, answer, orientation, "
+                             "orientation_tolerance) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, "
+                             "?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
     insert_event = prepare(d, file,
                            "INSERT INTO event (tick, kind, agent, text, value, issuer, "
                            "command_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
@@ -946,6 +980,11 @@ void Journal::record_control(const ControlData& c, std::uint64_t tick, bool appl
     bind(s, 14, c.index);
     bind(s, 15, applied ? 1 : 0);
     bind_text(s, 16, answer);
+    j.blob2.clear();
+    if (c.orientation)
+      for (double v : *c.orientation) append_double(j.blob2, v);
+    bind_blob(s, 17, j.blob2);
+    bind_double(s, 18, c.orientation_tolerance);
     step_done(j.db.get(), j.file, s, "writing a control");
   });
 }
@@ -1204,14 +1243,15 @@ JournalReader::JournalReader(const std::filesystem::path& file,
                             "diagnostic_names, diagnostic_values FROM contribution "
                             "WHERE tick BETWEEN ?1 AND ?2 ORDER BY tick, id");
   r.contribution_waypoints = prepare(db, file,
-                                     "SELECT actor, x, y, z, tolerance, label, armed FROM "
+                                     "SELECT actor, x, y, z, tolerance, label, armed, roll, "
+                                     "pitch, yaw, orientation_tolerance FROM "
                                      "contribution_waypoint WHERE contribution = ?1 "
                                      "ORDER BY position");
   r.controls = prepare(db, file,
                        "SELECT tick, issuer, command_id, command, agent, rate, delta_pos, "
                        "delta_or, actor, target, dofs, \"values\", tolerance, \"index\", "
-                       "applied, answer FROM control WHERE tick BETWEEN ?1 AND ?2 "
-                       "ORDER BY tick, id");
+                       "applied, answer, orientation, orientation_tolerance FROM control "
+                       "WHERE tick BETWEEN ?1 AND ?2 ORDER BY tick, id");
   r.events = prepare(db, file,
                      "SELECT tick, kind, agent, text, value, issuer, command_id FROM event "
                      "WHERE tick BETWEEN ?1 AND ?2 ORDER BY tick, id");
@@ -1313,18 +1353,8 @@ std::vector<Contribution> JournalReader::contributions(std::uint64_t from, std::
   for (std::size_t k = 0; k < out.size(); ++k) {
     const Use use(r.contribution_waypoints);
     bind(*use, 1, ids[k]);
-    while (step_row(db, r.file, *use, "reading a contribution's waypoints")) {
-      sqlite3_stmt* s = *use;
-      Waypoint w;
-      w.actor = column_text(s, 0);
-      w.x = sqlite3_column_double(s, 1);
-      w.y = sqlite3_column_double(s, 2);
-      w.z = sqlite3_column_double(s, 3);
-      w.tolerance = sqlite3_column_double(s, 4);
-      w.label = column_text(s, 5);
-      w.armed = sqlite3_column_int(s, 6) != 0;
-      out[k].waypoints.push_back(std::move(w));
-    }
+    while (step_row(db, r.file, *use, "reading a contribution's waypoints"))
+      out[k].waypoints.push_back(waypoint_row(*use, r.file));
   }
   return out;
 }
@@ -1355,6 +1385,13 @@ std::vector<JournalControl> JournalReader::controls(std::uint64_t from, std::uin
     c.index = static_cast<std::int32_t>(sqlite3_column_int64(s, 13));
     jc.applied = sqlite3_column_int(s, 14) != 0;
     jc.answer = column_text(s, 15);
+    const auto orientation = column_doubles(s, 16, r.file);
+    if (orientation.size() == 3)
+      c.orientation = std::array<double, 3>{orientation[0], orientation[1], orientation[2]};
+    else if (!orientation.empty())
+      throw Corrupt(r.file,
+                    "a control's orientation of " + std::to_string(orientation.size()) + " values");
+    c.orientation_tolerance = column_double(s, 17);
     out.push_back(std::move(jc));
   }
   return out;

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <numbers>
 #include <ostream>
 
 #include "agent_params.hpp"
+#include "dmu/core/orientation.hpp"
 
 namespace dmu {
 
@@ -185,16 +187,21 @@ void OperatorAgent::compute(const StateData& state, Contribution& out) {
       if (const auto d = actor_.dof_index("y")) w.y = q[*d];
       if (const auto d = actor_.dof_index("z")) w.z = q[*d];
       w.tolerance = p_.tolerance;
+      w.orientation_tolerance = p_.orientation_tolerance;
+      if (p_.place_orientation) w.orientation = actor_rpy(actor_, q);
       w.label = out.agent_id + " (here)";
       out.waypoints.push_back(w);
     } else if (p_.mapping.next_button && e.button == *p_.mapping.next_button &&
                next_target_ < p_.targets.size()) {
-      const auto& [name, position] = p_.targets[next_target_++];
+      const std::size_t k = next_target_++;
+      const auto& [name, position] = p_.targets[k];
       Waypoint w;
       w.x = position[0];
       w.y = position[1];
       w.z = position[2];
       w.tolerance = p_.tolerance;
+      if (k < p_.target_orientations.size()) w.orientation = p_.target_orientations[k];
+      w.orientation_tolerance = p_.orientation_tolerance;
       w.label = out.agent_id + " (" + name + ")";
       out.waypoints.push_back(w);
     }
@@ -249,7 +256,7 @@ OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
   const YAML::Node params = parse_params(spec);
   check_keys(spec, params,
              {"map", "dead_zone", "sensitivity", "crosstalk", "place_button", "next_button",
-              "targets", "tolerance"});
+              "targets", "tolerance", "place_orientation", "orientation_tolerance"});
   OperatorParams p;
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
@@ -306,12 +313,29 @@ OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
                                "'");
       const Target& target = d.model.targets[*ti];
       p.targets.emplace_back(name, std::array<double, 3>{target.x, target.y, target.z});
+      p.target_orientations.push_back(target.orientation);
     }
   }
   p.tolerance = d.goal ? d.goal->tolerance : 0.05;
   if (params["tolerance"]) {
     p.tolerance = param_number(spec, params["tolerance"], "tolerance");
     if (p.tolerance <= 0) throw AgentConfigError("agent '" + spec.id + "': tolerance must be > 0");
+  }
+  p.orientation_tolerance = d.goal ? d.goal->orientation_tolerance : kDefaultOrientationTolerance;
+  if (params["orientation_tolerance"]) {
+    p.orientation_tolerance =
+        param_number(spec, params["orientation_tolerance"], "orientation_tolerance") *
+        std::numbers::pi / 180;
+    if (!valid_orientation_tolerance(p.orientation_tolerance))
+      throw AgentConfigError("agent '" + spec.id +
+                             "': orientation_tolerance must be > 0 and at most 180 (degrees)");
+  }
+  if (params["place_orientation"]) {
+    try {
+      p.place_orientation = params["place_orientation"].as<bool>();
+    } catch (const YAML::Exception&) {
+      throw AgentConfigError("agent '" + spec.id + "': place_orientation must be true or false");
+    }
   }
   return p;
 }

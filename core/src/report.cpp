@@ -1161,6 +1161,10 @@ std::string goal_json(const Scenario& scenario, const SessionResult& result,
   j.field("target", f.goal->target);
   j.field("tolerance_m", f.goal->tolerance);
   j.field("distance_m", result.goal_distance);
+  if (result.goal_orientation_error) {
+    j.field("orientation_tolerance_deg", f.goal->orientation_tolerance * kDegrees);
+    j.field("orientation_error_deg", *result.goal_orientation_error * kDegrees);
+  }
   j.field("reached", f.reached);
   j.field("start_distance_m", f.distance_start);
   j.field("closest_distance_m", f.distance_min);
@@ -1252,7 +1256,12 @@ std::string goal_html(const Scenario& scenario, const SessionResult& result,
   h += "<tr><td>" + html_escape(goal.actor) + " at " + html_escape(goal.target) + "</td>" +
        yes_no_cell(f.reached, "reached", "not reached") + "<td>distance " +
        (result.goal_distance ? metres_text(*result.goal_distance) : "n/a") + ", tolerance " +
-       metres_text(goal.tolerance) + "</td></tr>\n";
+       metres_text(goal.tolerance) +
+       (result.goal_orientation_error
+            ? "; orientation " + degrees_text(*result.goal_orientation_error) + " off, tolerance " +
+                  degrees_text(goal.orientation_tolerance)
+            : std::string()) +
+       "</td></tr>\n";
   h += "<tr><td>path</td>";
   if (f.path_checked)
     h += yes_no_cell(f.path_collision_free, "collision-free at every tick", "collided") + "<td>" +

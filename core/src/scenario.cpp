@@ -12,6 +12,7 @@
 
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
+#include "dmu/core/orientation.hpp"
 
 namespace dmu {
 
@@ -170,7 +171,7 @@ class Parser {
     if (const auto targets = root["targets"]) {
       if (!targets.IsSequence()) fail(targets, "targets must be a list");
       for (const auto& t : targets) {
-        only_keys(t, {"name", "position"}, "a target");
+        only_keys(t, {"name", "position", "orientation"}, "a target");
         Target target;
         target.name = identifier(require(t, "name", "a target"), "target name");
         if (s.model.target_index(target.name)) fail(t, "two targets named '" + target.name + "'");
@@ -180,6 +181,16 @@ class Parser {
         target.x = number(p[0], "target x");
         target.y = number(p[1], "target y");
         if (p.size() == 3) target.z = number(p[2], "target z");
+        if (const auto o = t["orientation"]) {
+          if (!o.IsSequence() || o.size() != 3)
+            fail(o, "orientation of target '" + target.name + "' must be [roll, pitch, yaw]");
+          const Rpy rpy{angle_ * number(o[0], "target roll"), angle_ * number(o[1], "target pitch"),
+                        angle_ * number(o[2], "target yaw")};
+          if (!valid_orientation(rpy))
+            fail(o, "orientation of target '" + target.name +
+                        "' must lie within one turn (360 deg) on each angle; check angle_unit");
+          target.orientation = rpy;
+        }
         s.model.targets.push_back(target);
       }
     }
@@ -290,7 +301,8 @@ class Parser {
     }
 
     if (const auto g = root["goal"]) {
-      only_keys(g, {"actor", "target", "tolerance", "collision_free_path"}, "goal");
+      only_keys(g, {"actor", "target", "tolerance", "orientation_tolerance", "collision_free_path"},
+                "goal");
       if (g["collision_free_path"])
         s.collision_free_path = flag(g["collision_free_path"], "goal collision_free_path");
       Goal goal;
@@ -304,6 +316,16 @@ class Parser {
       const Actor& actor = s.model.actors[*s.model.actor_index(goal.actor)];
       if (!actor.dof_index("x") && !actor.dof_index("y") && !actor.dof_index("z"))
         fail(g, "goal actor '" + goal.actor + "' has no position DOF named x, y or z");
+      if (g["orientation_tolerance"]) {
+        goal.orientation_tolerance =
+            angle_ * positive(g["orientation_tolerance"], "goal orientation_tolerance");
+        if (!valid_orientation_tolerance(goal.orientation_tolerance))
+          fail(g["orientation_tolerance"], "goal orientation_tolerance must be at most 180 deg");
+      }
+      if (const auto& o = s.model.targets[*s.model.target_index(goal.target)].orientation)
+        if (const std::string why = orientation_unreachable(actor, *o); !why.empty())
+          fail(g, "goal target '" + goal.target +
+                      "' has an orientation the goal actor cannot take: " + why);
       s.goal = goal;
     }
 
@@ -313,7 +335,7 @@ class Parser {
         fail(wps, "at most " + std::to_string(Limits{}.max_waypoints) +
                       " waypoints (the blackboard keeps no more)");
       for (const auto& w : wps) {
-        only_keys(w, {"actor", "target", "tolerance"}, "a waypoint");
+        only_keys(w, {"actor", "target", "tolerance", "orientation_tolerance"}, "a waypoint");
         Waypoint wp;
         wp.actor = text(require(w, "actor", "a waypoint"), "waypoint actor");
         wp.label = text(require(w, "target", "a waypoint"), "waypoint target");
@@ -328,6 +350,18 @@ class Parser {
         wp.x = s.model.targets[*ti].x;
         wp.y = s.model.targets[*ti].y;
         wp.z = s.model.targets[*ti].z;
+        wp.orientation = s.model.targets[*ti].orientation;
+        if (w["orientation_tolerance"]) {
+          wp.orientation_tolerance =
+              angle_ * positive(w["orientation_tolerance"], "waypoint orientation_tolerance");
+          if (!valid_orientation_tolerance(wp.orientation_tolerance))
+            fail(w["orientation_tolerance"],
+                 "waypoint orientation_tolerance must be at most 180 deg");
+        }
+        if (wp.orientation)
+          if (const std::string why = orientation_unreachable(actor, *wp.orientation); !why.empty())
+            fail(w, "waypoint target '" + wp.label +
+                        "' has an orientation its actor cannot take: " + why);
         s.waypoints.push_back(wp);
       }
     }

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "dmu/core/journal.hpp"
+#include "dmu/core/orientation.hpp"
 #include "dmu/core/report.hpp"
 #include "dmu/core/scene_collision.hpp"
 
@@ -525,6 +526,7 @@ struct Session::Impl {
           w.x = target.x;
           w.y = target.y;
           w.z = target.z;
+          w.orientation = target.orientation;
           w.label = c.target;
         } else {
           if (c.values.size() < 2 || c.values.size() > 3)
@@ -539,11 +541,20 @@ struct Session::Impl {
           w.label = c.issuer;
         }
         w.tolerance = c.tolerance != 0.0 ? c.tolerance : sc.goal ? sc.goal->tolerance : 0.05;
+        if (c.orientation) w.orientation = c.orientation;
+        w.orientation_tolerance = c.orientation_tolerance != 0.0 ? c.orientation_tolerance
+                                  : sc.goal                      ? sc.goal->orientation_tolerance
+                                                                 : kDefaultOrientationTolerance;
         bb.add_waypoint(w);
         progress_reset = true;
         std::ostringstream os;
         os << "intermediate target for '" << w.actor << "' at (" << w.x << ", " << w.y << ", "
            << w.z << ") within " << w.tolerance << " m";
+        if (w.orientation)
+          os << ", roll/pitch/yaw (" << (*w.orientation)[0] * 180 / std::numbers::pi << ", "
+             << (*w.orientation)[1] * 180 / std::numbers::pi << ", "
+             << (*w.orientation)[2] * 180 / std::numbers::pi << ") deg within "
+             << w.orientation_tolerance * 180 / std::numbers::pi << " deg";
         event(EventKind::WaypointAdded, c.agent_id, os.str());
         return os.str();
       }
@@ -875,7 +886,10 @@ struct Session::Impl {
       const auto& wps = bb.waypoints();
       const auto active = std::find_if(wps.begin(), wps.end(),
                                        [&](const Waypoint& w) { return w.actor == main_actor; });
-      if (active != wps.end()) distance = bb.waypoint_distance(*active);
+      if (active != wps.end())
+        distance = bb.waypoint_distance(*active) + active->tolerance /
+                                                       active->orientation_tolerance *
+                                                       bb.waypoint_orientation_error(*active);
       if (!best || distance < *best - sc.stop.stall_epsilon) {
         best = distance;
         best_tick = bb.tick();
@@ -918,7 +932,16 @@ struct Session::Impl {
     };
     auto reached = [&](double dist) {
       if (dist > sc.goal->tolerance) return false;
+      if (goal_orientation_error(bb.model(), bb.configuration(), *sc.goal) >
+          sc.goal->orientation_tolerance)
+        return false;
       return !goal_collision || !goal_collision->evaluate(bb.configuration()).colliding();
+    };
+    // Position and orientation together, an orientation tolerance weighing as much as a
+    // position tolerance: a part turning toward its goal is making progress.
+    auto goal_progress = [&](double dist) {
+      return dist + sc.goal->tolerance / sc.goal->orientation_tolerance *
+                        goal_orientation_error(bb.model(), bb.configuration(), *sc.goal);
     };
     // Row 0 goes out with state 0, after the controls that came before the first tick. A
     // resumed session's rows up to its last tick are in the trajectory already (from the
@@ -932,7 +955,7 @@ struct Session::Impl {
       if (sc.collision_free_path && goal_collision)
         path_length = goal_collision->evaluate(bb.configuration()).length;
       record_goal(*dist, path_length);
-      progress(*dist);
+      progress(goal_progress(*dist));
       if (reached(*dist)) return finish(StopReason::TargetReached, started);
     }
     if (visibility && !continuing && visible()) return finish(StopReason::TargetReached, started);
@@ -1084,7 +1107,7 @@ struct Session::Impl {
         if (visible()) return finish(StopReason::TargetReached, started);
         if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
       } else if (dist) {
-        progress(*dist);
+        progress(goal_progress(*dist));
         if (reached(*dist)) return finish(StopReason::TargetReached, started);
         if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
       } else {
@@ -1145,8 +1168,12 @@ struct Session::Impl {
     }
     result.reason = reason;
     result.ticks = bb.tick();
-    if (s.scenario_.goal)
+    if (s.scenario_.goal) {
       result.goal_distance = goal_distance(bb.model(), bb.configuration(), *s.scenario_.goal);
+      if (bb.model().targets[*bb.model().target_index(s.scenario_.goal->target)].orientation)
+        result.goal_orientation_error =
+            goal_orientation_error(bb.model(), bb.configuration(), *s.scenario_.goal);
+    }
     result.final_configuration = bb.configuration();
     if (visibility) result.visibility = visibility->evaluate(bb.configuration());
     if (goal_collision) {
@@ -1222,6 +1249,9 @@ struct Session::Impl {
       out << "latency_p50_us: " << *result.latency_p50_us << "\n"
           << "latency_p99_us: " << *result.latency_p99_us << "\n";
     if (result.goal_distance) out << "goal_distance: " << *result.goal_distance << "\n";
+    if (result.goal_orientation_error)
+      out << "goal_orientation_error_deg: "
+          << *result.goal_orientation_error * 180 / std::numbers::pi << "\n";
     if (result.visibility) {
       out << "visible: " << (result.visibility->visible() ? "true" : "false") << "\n";
       if (s.scenario_.visibility->reach)
@@ -1288,7 +1318,12 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
   os << "result:  " << to_string(r.reason) << " after " << r.ticks << " ticks";
   if (r.goal_distance && scenario.goal)
     os << " (distance to '" << scenario.goal->target << "' " << std::setprecision(4)
-       << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m)";
+       << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m"
+       << (r.goal_orientation_error ? "" : ")");
+  if (r.goal_orientation_error && scenario.goal)
+    os << "; orientation " << std::setprecision(3)
+       << *r.goal_orientation_error * 180 / std::numbers::pi << " deg off, tolerance "
+       << scenario.goal->orientation_tolerance * 180 / std::numbers::pi << " deg)";
   os << "\n";
   if (scenario.collision_free_path) {
     if (r.moves > 0)

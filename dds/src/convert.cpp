@@ -4,6 +4,7 @@
 
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
+#include "dmu/core/orientation.hpp"
 
 namespace dmu::dds {
 
@@ -36,6 +37,12 @@ msg::SceneDescription to_msg(const SessionDescription& d) {
     tm.y(t.y);
     tm.z(t.z);
     tm.tolerance(t.tolerance);
+    tm.has_orientation(t.orientation.has_value());
+    if (t.orientation) {
+      tm.roll((*t.orientation)[0]);
+      tm.pitch((*t.orientation)[1]);
+      tm.yaw((*t.orientation)[2]);
+    }
     m.targets().push_back(tm);
   }
   for (const auto& a : d.agents) {
@@ -65,6 +72,7 @@ msg::SceneDescription to_msg(const SessionDescription& d) {
     m.goal().actor(d.goal->actor);
     m.goal().target(d.goal->target);
     m.goal().tolerance(d.goal->tolerance);
+    m.goal().orientation_tolerance(d.goal->orientation_tolerance);
   }
   return m;
 }
@@ -91,13 +99,28 @@ SessionDescription from_msg(const msg::SceneDescription& m) {
                            dm.lower(), dm.upper(), dm.continuous()});
     d.model.actors.push_back(std::move(a));
   }
-  for (const auto& tm : m.targets())
-    d.model.targets.push_back(Target{tm.name(), tm.x(), tm.y(), tm.z(), tm.tolerance()});
+  for (const auto& tm : m.targets()) {
+    Target t{tm.name(), tm.x(), tm.y(), tm.z(), tm.tolerance()};
+    if (tm.has_orientation()) {
+      t.orientation = Rpy{tm.roll(), tm.pitch(), tm.yaw()};
+      // Agents steer by it: a value no scenario file could give is not taken.
+      if (!valid_orientation(*t.orientation))
+        throw std::invalid_argument("target '" + t.name +
+                                    "' from the blackboard has an orientation that is not finite "
+                                    "within one turn");
+    }
+    d.model.targets.push_back(std::move(t));
+  }
   for (const auto& am : m.agents())
     d.agents.push_back(
         AgentSpec{am.id(), am.kind(), am.actor(), am.dofs(), am.rate(), am.paused(), am.params()});
-  if (!m.goal().actor().empty())
-    d.goal = Goal{m.goal().actor(), m.goal().target(), m.goal().tolerance()};
+  if (!m.goal().actor().empty()) {
+    d.goal = Goal{m.goal().actor(), m.goal().target(), m.goal().tolerance(),
+                  m.goal().orientation_tolerance()};
+    if (!valid_orientation_tolerance(d.goal->orientation_tolerance))
+      throw std::invalid_argument(
+          "the goal from the blackboard has an orientation tolerance outside (0, pi]");
+  }
   for (const auto& bm : m.bodies())
     d.model.bodies.push_back(
         Body{bm.name(), bm.actor(), nullptr, bm.allow_non_manifold(), bm.link(), bm.may_touch()});
@@ -218,14 +241,24 @@ void fill_waypoints(const std::vector<Waypoint>& in, std::vector<msg::Waypoint>&
     out[i].tolerance(in[i].tolerance);
     out[i].label(in[i].label);
     out[i].armed(in[i].armed);
+    out[i].has_orientation(in[i].orientation.has_value());
+    const auto rpy = in[i].orientation.value_or(Rpy{0.0, 0.0, 0.0});
+    out[i].roll(rpy[0]);
+    out[i].pitch(rpy[1]);
+    out[i].yaw(rpy[2]);
+    out[i].orientation_tolerance(in[i].orientation_tolerance);
   }
 }
 
 std::vector<Waypoint> waypoints_from(const std::vector<msg::Waypoint>& in) {
   std::vector<Waypoint> out;
   out.reserve(in.size());
-  for (const auto& w : in)
+  // Values are checked where they are used (Blackboard::submit, add_waypoint), not here.
+  for (const auto& w : in) {
     out.push_back(Waypoint{w.actor(), w.x(), w.y(), w.z(), w.tolerance(), w.label(), w.armed()});
+    if (w.has_orientation()) out.back().orientation = Rpy{w.roll(), w.pitch(), w.yaw()};
+    out.back().orientation_tolerance = w.orientation_tolerance();
+  }
   return out;
 }
 
@@ -397,6 +430,13 @@ msg::Control to_msg(const ControlData& c) {
   m.values(c.values);
   m.tolerance(c.tolerance);
   m.index(c.index);
+  m.has_orientation(c.orientation.has_value());
+  if (c.orientation) {
+    m.roll((*c.orientation)[0]);
+    m.pitch((*c.orientation)[1]);
+    m.yaw((*c.orientation)[2]);
+  }
+  m.orientation_tolerance(c.orientation_tolerance);
   return m;
 }
 
@@ -418,6 +458,8 @@ ControlData from_msg(const msg::Control& m) {
   c.values = m.values();
   c.tolerance = m.tolerance();
   c.index = m.index();
+  if (m.has_orientation()) c.orientation = Rpy{m.roll(), m.pitch(), m.yaw()};
+  c.orientation_tolerance = m.orientation_tolerance();
   return c;
 }
 

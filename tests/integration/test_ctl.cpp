@@ -217,5 +217,34 @@ TEST_F(Ctl, CommandsARealSession) {
   EXPECT_NE(w.find("Pause  alive"), std::string::npos) << w;
 }
 
+// An intermediate target with an orientation, as a user types it: degrees on the command line,
+// the blackboard's answer and the targets table in degrees, what the planar mobile cannot take
+// refused with the reason.
+TEST_F(Ctl, PlacesATargetWithAnOrientation) {
+  auto attraction = agent("attraction", "attraction");
+  auto drift = agent("constant", "drift");
+  auto bb = blackboard();
+  ASSERT_TRUE(bb->wait_output("joined from", 30s, 2)) << bb->output();
+  EXPECT_CTL(
+      ctl({"target", "add", "1", "2", "--rpy", "0", "0", "90", "--orientation-tolerance", "4"}), 0,
+      "intermediate target for 'mobile' at (1, 2, 0) within 0.02 m, roll/pitch/yaw (0, 0, "
+      "90) deg within 4 deg");
+  EXPECT_CTL(ctl({"target", "add", "side", "--rpy", "10", "0", "0"}), 1,
+             "refused: the waypoint's orientation cannot be reached: actor 'mobile' has no root "
+             "DOF roll");
+  EXPECT_CTL(ctl({"target", "add", "1", "2", "--rpy", "0", "0"}), 2, "--rpy");
+  EXPECT_CTL(ctl({"target", "add", "1", "2", "--rpy", "0", "0", "x"}), 2, "--rpy Y");
+  EXPECT_CTL(
+      ctl({"target", "add", "1", "2", "--rpy", "0", "0", "1", "--orientation-tolerance", "0"}), 2,
+      "--orientation-tolerance must be > 0");
+  const CtlResult targets = ctl({"targets"});
+  EXPECT_CTL(targets, 0, "RPY(DEG)");
+  EXPECT_TRUE(std::regex_search(targets.out,
+                                std::regex(R"(0  mobile  1  2  0  0\.02  0/0/90 +4  dmu-ctl@)")))
+      << targets.out;
+  EXPECT_CTL(ctl({"stop"}), 0, "stop requested by dmu-ctl@");
+  ASSERT_TRUE(bb->wait_exit(20s)) << bb->output();
+}
+
 }  // namespace
 }  // namespace dmu::test

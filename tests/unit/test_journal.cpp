@@ -108,6 +108,8 @@ TEST_F(JournalTest, RoundTripsEveryField) {
   st.running = false;
   st.waypoints = {Waypoint{"mobile", -0.0, 1.0 / 3.0, -2.5, 0.05, "operator", false},
                   Waypoint{"arm", 1, 2, 3, 0.1, "via \"1\"\n", true}};
+  st.waypoints[1].orientation = std::array<double, 3>{-0.0, 1.0 / 3.0, -3.1};
+  st.waypoints[1].orientation_tolerance = 0.1 + 0.2;
   std::vector<AgentSpec> ag = agents();
   ag[0].rate = 7;
   ag[1].paused = true;
@@ -132,6 +134,7 @@ TEST_F(JournalTest, RoundTripsEveryField) {
   c.diagnostics = {{"weird \"name\" \\ \n\t\x01 \xc3\xa9", 0.1 + 0.2}, {"", -1.5}};
   c.origin = "pid 42 on host";
   c.waypoints = {Waypoint{"arm", -0.0, 2, 3, 0.2, "button", false}};
+  c.waypoints[0].orientation = std::array<double, 3>{1e-300, 0, 6.25};
   Contribution empty;
   empty.agent_id = "attraction";
   empty.session_id = "s1";
@@ -151,6 +154,8 @@ TEST_F(JournalTest, RoundTripsEveryField) {
   ctl.values = {-0.0, std::numeric_limits<double>::quiet_NaN()};
   ctl.tolerance = std::numeric_limits<double>::infinity();
   ctl.index = -1;
+  ctl.orientation = std::array<double, 3>{-0.0, 0.1 + 0.2, -1e-310};
+  ctl.orientation_tolerance = 0.07;
   ControlData invalid;
   invalid.command = ControlCommand::Invalid;
 
@@ -211,6 +216,10 @@ TEST_F(JournalTest, RoundTripsEveryField) {
   ASSERT_EQ(t->waypoints.size(), 2u);
   EXPECT_EQ(t->waypoints, st.waypoints);
   EXPECT_SAME_DOUBLE(t->waypoints[0].x, -0.0);
+  EXPECT_FALSE(t->waypoints[0].orientation);
+  ASSERT_TRUE(t->waypoints[1].orientation);
+  EXPECT_SAME_DOUBLE((*t->waypoints[1].orientation)[0], -0.0);
+  EXPECT_SAME_DOUBLE(t->waypoints[1].orientation_tolerance, 0.1 + 0.2);
   EXPECT_EQ(t->agents,
             (std::vector<AgentSetting>{
                 {"attraction", 7, false}, {"operator", 1, true}, {"repulsion", 2, false}}));
@@ -264,7 +273,13 @@ TEST_F(JournalTest, RoundTripsEveryField) {
   EXPECT_SAME_DOUBLE(rc.values[1], ctl.values[1]);  // in a blob, even a NaN keeps its bits
   EXPECT_EQ(rc.tolerance, std::numeric_limits<double>::infinity());
   EXPECT_EQ(rc.index, -1);
+  ASSERT_TRUE(rc.orientation);
+  EXPECT_SAME_DOUBLE((*rc.orientation)[0], -0.0);
+  EXPECT_SAME_DOUBLE((*rc.orientation)[1], 0.1 + 0.2);
+  EXPECT_SAME_DOUBLE((*rc.orientation)[2], -1e-310);
+  EXPECT_SAME_DOUBLE(rc.orientation_tolerance, 0.07);
   EXPECT_EQ(ctls[1].control.command, ControlCommand::Invalid);
+  EXPECT_FALSE(ctls[1].control.orientation);
 
   const auto es = r.events(0, 0);
   ASSERT_EQ(es.size(), 2u);
@@ -594,15 +609,18 @@ TEST_F(JournalTest, RefusesANewerSchemaVersion) {
   Journal::create(file_, session()).commit_tick(state(0), agents(), {}, {});
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(file_.c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 2", nullptr, nullptr, nullptr), SQLITE_OK);
+  const std::string newer = std::to_string(kJournalSchemaVersion + 1);
+  ASSERT_EQ(sqlite3_exec(db, ("PRAGMA user_version = " + newer).c_str(), nullptr, nullptr, nullptr),
+            SQLITE_OK);
   sqlite3_close(db);
   std::string m = message_of([&] { JournalReader r(file_); });
-  EXPECT_NE(m.find("has schema version 2; this build reads version 1: use the dmu-agents that "
-                   "wrote it, or a newer one"),
+  EXPECT_NE(m.find("has schema version " + newer + "; this build reads version " +
+                   std::to_string(kJournalSchemaVersion) +
+                   ": use the dmu-agents that wrote it, or a newer one"),
             std::string::npos)
       << m;
   m = message_of([&] { Journal::resume(file_, "s1"); });
-  EXPECT_NE(m.find("has schema version 2"), std::string::npos) << m;
+  EXPECT_NE(m.find("has schema version " + newer), std::string::npos) << m;
 }
 
 TEST_F(JournalTest, RefusesAnotherSessionsJournalAndAnEndedOne) {

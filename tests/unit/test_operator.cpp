@@ -13,6 +13,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -563,6 +564,38 @@ TEST_F(OperatorAgentTest, TheNextButtonWalksTheTargetListInOrderThenDoesNothing)
   auto part_agent = make("part-operator");
   input.push(press(1));
   EXPECT_TRUE(compute(*part_agent, 0, "part-operator").waypoints.empty());
+}
+
+// A target with an orientation keeps it as an intermediate target; place_orientation makes the
+// place button record the actor's own orientation.
+TEST_F(OperatorAgentTest, PlacedTargetsCarryAnOrientation) {
+  d.model.targets[*d.model.target_index("second")].orientation = std::array<double, 3>{0, 0, 0.5};
+  auto agent = make("operator", "{targets: [first, second], orientation_tolerance: 4}");
+  input.push(press(1));
+  input.push(release(1));
+  input.push(press(1));
+  const Contribution c = compute(*agent, 0);
+  ASSERT_EQ(c.waypoints.size(), 2u);
+  EXPECT_FALSE(c.waypoints[0].orientation);
+  ASSERT_TRUE(c.waypoints[1].orientation);
+  EXPECT_EQ(*c.waypoints[1].orientation, (std::array<double, 3>{0, 0, 0.5}));
+  EXPECT_DOUBLE_EQ(c.waypoints[1].orientation_tolerance, 4 * std::numbers::pi / 180);
+  part = {0.5, 0, 1, 0.1, -0.2, 0.3};
+  auto part_agent = make("part-operator", "{place_orientation: true}");
+  input.push(press(0));
+  const Contribution here = compute(*part_agent, 1, "part-operator");
+  ASSERT_EQ(here.waypoints.size(), 1u);
+  ASSERT_TRUE(here.waypoints[0].orientation);
+  EXPECT_EQ(*here.waypoints[0].orientation, (std::array<double, 3>{0.1, -0.2, 0.3}));
+  auto plain = make("part-operator", "{}");
+  input.push(press(0));
+  const Contribution without = compute(*plain, 2, "part-operator");
+  ASSERT_EQ(without.waypoints.size(), 1u);
+  EXPECT_FALSE(without.waypoints[0].orientation);
+  EXPECT_TRUE(contains(config_error("operator", "{place_orientation: maybe}"),
+                       "place_orientation must be true or false"));
+  EXPECT_TRUE(contains(config_error("operator", "{orientation_tolerance: 0}"),
+                       "orientation_tolerance must be > 0"));
 }
 
 TEST_F(OperatorAgentTest, TwoPressesInOneTickGiveTwoWaypointsInOrder) {

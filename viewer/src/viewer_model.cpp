@@ -32,12 +32,19 @@ json matrix(const Eigen::Isometry3d& pose) {
   return m;
 }
 
+json orientation_json(const std::optional<std::array<double, 3>>& rpy) {
+  if (!rpy) return nullptr;
+  return json::array({(*rpy)[0], (*rpy)[1], (*rpy)[2]});
+}
+
 json waypoints_json(const std::vector<Waypoint>& waypoints) {
   json out = json::array();
   for (const auto& w : waypoints)
     out.push_back({{"actor", w.actor},
                    {"position", position(w.x, w.y, w.z)},
                    {"tolerance", w.tolerance},
+                   {"orientation", orientation_json(w.orientation)},
+                   {"orientation_tolerance", w.orientation_tolerance},
                    {"label", w.label},
                    {"armed", w.armed}});
   return out;
@@ -172,8 +179,10 @@ json ViewerModel::scene_message() const {
   }
   json targets = json::array();
   for (const auto& t : d.model.targets)
-    targets.push_back(
-        {{"name", t.name}, {"position", position(t.x, t.y, t.z)}, {"tolerance", t.tolerance}});
+    targets.push_back({{"name", t.name},
+                       {"position", position(t.x, t.y, t.z)},
+                       {"orientation", orientation_json(t.orientation)},
+                       {"tolerance", t.tolerance}});
   json agents = json::array();
   for (const auto& a : d.agents)
     agents.push_back({{"id", a.id},
@@ -190,7 +199,10 @@ json ViewerModel::scene_message() const {
                        {"upper", c.upper}});
   json goal = nullptr;
   if (d.goal)
-    goal = {{"actor", d.goal->actor}, {"target", d.goal->target}, {"tolerance", d.goal->tolerance}};
+    goal = {{"actor", d.goal->actor},
+            {"target", d.goal->target},
+            {"tolerance", d.goal->tolerance},
+            {"orientation_tolerance", d.goal->orientation_tolerance}};
   std::string main_actor = d.goal                   ? d.goal->actor
                            : d.model.actors.empty() ? std::string()
                                                     : d.model.actors.front().name;
@@ -465,6 +477,23 @@ BrowserControl parse_control(std::string_view text, const std::string& issuer,
       if (m.contains("tolerance")) {
         c.tolerance = number_field(m, "tolerance");
         if (c.tolerance < 0) throw std::invalid_argument("\"tolerance\" must be >= 0");
+      }
+      if (m.contains("orientation")) {
+        const json& o = field(m, "orientation");
+        if (!o.is_array() || o.size() != 3)
+          throw std::invalid_argument("\"orientation\" must be [roll, pitch, yaw] in radians");
+        std::array<double, 3> rpy{};
+        for (std::size_t k = 0; k < 3; ++k) {
+          if (!o[k].is_number() || !std::isfinite(o[k].get<double>()))
+            throw std::invalid_argument("\"orientation\" must hold finite numbers");
+          rpy[k] = o[k].get<double>();
+        }
+        c.orientation = rpy;
+      }
+      if (m.contains("orientation_tolerance")) {
+        c.orientation_tolerance = number_field(m, "orientation_tolerance");
+        if (c.orientation_tolerance < 0)
+          throw std::invalid_argument("\"orientation_tolerance\" must be >= 0");
       }
     } else if (command == "remove_waypoint") {
       c.command = ControlCommand::RemoveWaypoint;

@@ -11,6 +11,7 @@
 
 #include "dmu/core/ik.hpp"
 #include "dmu/core/messages.hpp"
+#include "dmu/core/orientation.hpp"
 #include "dmu/core/scene_collision.hpp"
 
 namespace dmu {
@@ -59,6 +60,11 @@ std::unique_ptr<AgentAlgorithm> make_agent(const SessionDescription& description
 // (default Δpos/2 and Δor/2), where a normalised step would only overshoot.
 // An intermediate target in the state (Waypoint, placed by the operator or dmu-ctl) comes first:
 // while the actor has one, it is the goal, without stand-off.
+// Orientation (the target's or the waypoint's, when it has one): an actor with a roll or pitch
+// root DOF turns its driven roll, pitch, yaw along the shortest rotation to it all the way
+// (rpy_rates); a planar actor (theta, or yaw alone) heads toward the target as above and, once
+// its position is within the dead band, turns to the target's yaw. Quiet within the heading
+// dead band.
 struct AttractionParams {
   std::size_t actor = 0;
   std::string actor_name;
@@ -74,7 +80,14 @@ struct AttractionParams {
   // Intermediate targets (the paper's operator help), passed in order before the target:
   // each counts as passed once within via_tolerance (the stand-off is for the target only).
   std::vector<std::array<double, 3>> via;
-  double via_tolerance = 0.05;  // metres
+  double via_tolerance = 0.05;                              // metres
+  std::optional<std::array<double, 3>> target_orientation;  // roll, pitch, yaw (radians)
+  // The actor's roll, pitch, yaw root DOFs (theta as yaw), whether driven or not, and which of
+  // them the agent drives; spatial: the actor has roll or pitch.
+  std::array<std::optional<std::size_t>, 3> rpy_dofs;
+  std::array<bool, 3> rpy_driven{false, false, false};
+  std::array<std::string, 3> rpy_names;  // those DOFs' names
+  bool spatial = false;
 };
 
 class AttractionAgent final : public AgentAlgorithm {
@@ -86,6 +99,8 @@ class AttractionAgent final : public AgentAlgorithm {
   AttractionParams p_;
   std::size_t next_via_ = 0;  // the agent's own progress: a restarted agent starts over
   std::uint64_t resets_ = 0;  // the state's reset count next_via_ belongs to
+  Turner turner_;             // toward a goal orientation
+  std::uint64_t moves_ = 0;   // the state's move count turner_ belongs to
 };
 
 // Repulsion (paper §III.B, Fig. 11c): contribution -∇l, the gradient of the length of the

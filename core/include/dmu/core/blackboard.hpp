@@ -19,8 +19,9 @@ namespace dmu {
 
 // An intermediate target (paper §IV: the operator "gives to the MAS intermediate targets that
 // will lead to a valid solution"): the attraction goal of its actor until the actor's position
-// (x, y, and z where the actor has it) comes within `tolerance` of it. Kept in the database, in
-// order; an actor's first one is its active one.
+// (x, y, and z where the actor has it) comes within `tolerance` of it — and, when it has an
+// orientation, the actor's root rotation within `orientation_tolerance` of that. Kept in the
+// database, in order; an actor's first one is its active one.
 struct Waypoint {
   std::string actor;
   double x = 0.0, y = 0.0, z = 0.0;
@@ -29,6 +30,8 @@ struct Waypoint {
   // A waypoint placed where the actor stands counts only once the actor has been away from it
   // (farther than the tolerance): one cannot arrive where one already is.
   bool armed = true;
+  std::optional<std::array<double, 3>> orientation = {};        // roll, pitch, yaw (radians)
+  double orientation_tolerance = kDefaultOrientationTolerance;  // radians
   friend bool operator==(const Waypoint&, const Waypoint&) = default;
 };
 
@@ -156,8 +159,10 @@ class Blackboard {
   void restore(std::uint64_t tick, Configuration q, std::vector<Waypoint> waypoints);
 
   // Intermediate targets. add_waypoint throws std::invalid_argument for an unknown actor, one
-  // without x and y, a non-finite position, a tolerance that is not > 0, or a full list; it
-  // arms the waypoint unless the actor stands within its tolerance.
+  // without x and y, a non-finite position, a tolerance that is not > 0, an orientation that is
+  // not finite within one turn or that the actor cannot take (orientation_unreachable), an
+  // orientation tolerance outside (0, pi], or a full list; it arms the waypoint unless the
+  // actor is there already (waypoint_within).
   const std::vector<Waypoint>& waypoints() const { return waypoints_; }
   void add_waypoint(Waypoint w);
   // Removes the actor's index-th waypoint (in its own order), or all of them when `index` is
@@ -165,6 +170,11 @@ class Blackboard {
   std::size_t remove_waypoints(std::string_view actor, std::optional<std::size_t> index);
   // Distance from the actor's position to the waypoint, in the DOFs the actor has.
   double waypoint_distance(const Waypoint& w) const;
+  // Geodesic angle between the actor's root rotation and the waypoint's orientation (0 when it
+  // has none).
+  double waypoint_orientation_error(const Waypoint& w) const;
+  // Within both tolerances: where a waypoint counts as reached.
+  bool waypoint_within(const Waypoint& w) const;
 
   const std::array<std::uint64_t, kRefusalCount>& refusal_counts() const { return refusals_; }
   std::uint64_t refusal_count(Refusal r) const { return refusals_[static_cast<std::size_t>(r)]; }

@@ -33,7 +33,7 @@ class JournalError : public std::runtime_error {
 };
 
 // The schema this build writes and reads (PRAGMA user_version of the file).
-inline constexpr int kJournalSchemaVersion = 1;
+inline constexpr int kJournalSchemaVersion = 2;
 
 struct JournalActor {
   std::string name;

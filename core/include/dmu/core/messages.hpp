@@ -70,7 +70,8 @@ enum class ControlCommand : std::uint8_t {
   SetDeltas,       // delta_pos (m), delta_or (rad); a value <= 0 or non-finite is refused
   Start,           // a session held for a start (dmu-blackboard --hold) begins to tick
   Stop,            // the session ends (results written)
-  AddWaypoint,     // actor; target (a scenario target's name) or values = {x, y[, z]}; tolerance
+  AddWaypoint,     // actor; target (a scenario target's name) or values = {x, y[, z]}; tolerance;
+                   // orientation (else the named target's), orientation_tolerance
   RemoveWaypoint,  // actor (empty: every actor); index among the actor's, or among all
                    // when no actor is named (< 0: all of them)
   MoveActor,       // actor; dofs and values: those DOFs set (clamped to their limits)
@@ -93,6 +94,9 @@ struct ControlData {
   std::vector<double> values;
   double tolerance = 0.0;  // AddWaypoint: 0 takes the goal's tolerance (else 5 cm)
   std::int32_t index = -1;
+  // AddWaypoint: roll, pitch, yaw (radians); none takes the named target's, if any.
+  std::optional<std::array<double, 3>> orientation = {};
+  double orientation_tolerance = 0.0;  // radians; 0 takes the goal's (else 5 degrees)
 };
 
 enum class EventKind : std::uint8_t {

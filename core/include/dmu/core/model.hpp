@@ -2,9 +2,11 @@
 // The scene model: what a session is about. Immutable once a session starts.
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -43,14 +45,22 @@ struct Target {
   double y = 0.0;
   double z = 0.0;
   double tolerance = 0.0;
+  // roll, pitch, yaw (radians, R = Rz(yaw) Ry(pitch) Rx(roll)): a goal at this target is
+  // reached only with the actor's root rotation within the goal's orientation tolerance.
+  std::optional<std::array<double, 3>> orientation = {};
 };
 
 // Success criterion of the skeleton's tasks: the actor's position DOFs (those named x, y, z)
-// within `tolerance` of the target.
+// within `tolerance` of the target, and, when the target has an orientation, the actor's root
+// rotation within `orientation_tolerance` of it (orientation.hpp).
+// The orientation tolerance of a goal or intermediate target when none is given.
+inline constexpr double kDefaultOrientationTolerance = 5.0 * std::numbers::pi / 180.0;
+
 struct Goal {
   std::string actor;
   std::string target;
   double tolerance = 0.0;
+  double orientation_tolerance = kDefaultOrientationTolerance;  // radians
 };
 
 struct Mesh;

@@ -108,7 +108,14 @@ struct OperatorParams {
   OperatorMapping mapping;
   // The list the next-button walks through: positions (x, y, z) with their names.
   std::vector<std::pair<std::string, std::array<double, 3>>> targets;
+  // Their orientations (roll, pitch, yaw), in the same order: an intermediate target taken
+  // from a scenario target keeps the target's orientation.
+  std::vector<std::optional<std::array<double, 3>>> target_orientations;
   double tolerance = 0.05;  // of the intermediate targets it places, metres
+  // The place button also records the actor's root orientation (roll, pitch, yaw), so that
+  // the actor must come back turned as it was (a part's pose the operator found).
+  bool place_orientation = false;
+  double orientation_tolerance = kDefaultOrientationTolerance;  // radians
 };
 
 class OperatorAgent final : public AgentAlgorithm {

@@ -58,6 +58,9 @@ struct SessionResult {
   StopReason reason = StopReason::Stopped;
   std::uint64_t ticks = 0;  // ticks applied
   std::optional<double> goal_distance;
+  // Geodesic angle (radians) between the goal actor's root rotation and its target's
+  // orientation, when the target has one.
+  std::optional<double> goal_orientation_error;
   // The goal actor against everything else at the end, when it has geometry.
   std::optional<VisibilityVerdict> visibility;  // a visibility task's verdict at the end
   std::optional<double> collision_length;
