@@ -2,9 +2,11 @@
 // The scene model: what a session is about. Immutable once a session starts.
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -45,14 +47,22 @@ struct Target {
   double tolerance = 0.0;
   // The static body the target lies on (empty: none): the sight lines end at its face.
   std::string body = {};
+  // roll, pitch, yaw (radians, R = Rz(yaw) Ry(pitch) Rx(roll)): a goal at this target is
+  // reached only with the actor's root rotation within the goal's orientation tolerance.
+  std::optional<std::array<double, 3>> orientation = {};
 };
 
 // Success criterion of the skeleton's tasks: the actor's position DOFs (those named x, y, z)
-// within `tolerance` of the target.
+// within `tolerance` of the target, and, when the target has an orientation, the actor's root
+// rotation within `orientation_tolerance` of it (orientation.hpp).
+// The orientation tolerance of a goal or intermediate target when none is given.
+inline constexpr double kDefaultOrientationTolerance = 5.0 * std::numbers::pi / 180.0;
+
 struct Goal {
   std::string actor;
   std::string target;
   double tolerance = 0.0;
+  double orientation_tolerance = kDefaultOrientationTolerance;  // radians
 };
 
 struct Mesh;
