@@ -192,7 +192,9 @@ class PathChecker {
     for (std::size_t p : order_) {
       if (s.lb[p] >= best_ && s.lb[p] > opt_.tolerance) break;
       const double d = exact_at(s, p);
-      if (d < best_) {
+      const BodyPair& bp = pairs_[p];
+      const bool standing = bodies_[bp.a].support && bodies_[bp.b].actor < 0;
+      if (d < best_ && !standing) {
         best_ = d;
         best_tick_ = tick;
         best_pair_ = p;

@@ -58,6 +58,9 @@ Scene::Scene(const Scenario& scenario) : scenario_(scenario) {
         throw InputError("body '" + b.name + "' hangs from link '" + b.link + "', which actor '" +
                          b.actor + "' does not have");
       body.frame = *f;
+      for (const auto& spec : scenario.supports)
+        for (const auto& link : spec.links)
+          body.support = body.support || (spec.actor == b.actor && link == b.link);
     }
     for (const auto& v : b.mesh->vertices) {
       body.box.extend(v);

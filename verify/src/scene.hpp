@@ -23,6 +23,9 @@ struct SceneBody {
   std::size_t frame = 0;   // into ActorFrames of the actor
   std::shared_ptr<const Mesh> mesh;
   std::vector<std::string> may_touch;
+  // A body of a support link (actors[].support): standing on a static body is no lack of
+  // clearance, as the session measures it.
+  bool support = false;
   Eigen::AlignedBox3d box;  // of the mesh, in its own frame
   double radius = 0.0;      // largest distance of a vertex from the frame's origin
 

@@ -294,12 +294,17 @@ class Comparer {
             pair_min = path_.pair_min[k].value_or(std::numeric_limits<double>::infinity());
         }
         const double slack = tol + std::max(0.0, rows - lower);
+        // A pair never measured exactly was pruned by one at least as near (a tie, such as
+        // two shanks equally far from the floor): the minimum itself is checked above.
+        const bool pruned = pair_min && std::isinf(*pair_min);
         add("path.min_clearance_bodies", *names, f.min_clearance_bodies,
-            pair_min && *pair_min <= *m + slack,
+            pair_min && (*pair_min <= *m + slack || (pruned && agree)),
             !pair_min ? "no such pair of bodies is checked"
+            : pruned  ? "that pair was not measured exactly (another pair at least as near was); "
+                        "the minimum agrees"
                       : "that pair comes within " + fixed(*pair_min * 1000, 2) +
-                            " mm of each other at the least (claimed minimum " +
-                            fixed(*m * 1000, 2) + " mm)");
+                           " mm of each other at the least (claimed minimum " +
+                           fixed(*m * 1000, 2) + " mm)");
       }
     }
   }
