@@ -79,11 +79,11 @@ int main(int argc, char** argv) {
     } else if (*trajectory) {
       journal.export_trajectory(std::cout);
     } else if (*contributions) {
-      std::cout << "tick,agent,actor,dof,delta\n";
+      std::cout << "tick,agent,actor,dof,delta,weight\n";
       for (const auto& c : journal.contributions(from, to))
         for (const auto& [dof, delta] : c.deltas)
           std::cout << c.tick << ',' << csv(c.agent_id) << ',' << csv(c.actor) << ',' << csv(dof)
-                    << ',' << number(delta) << '\n';
+                    << ',' << number(delta) << ',' << number(c.weight) << '\n';
     } else if (*controls) {
       std::cout << "tick,issuer,command_id,command,agent,applied,answer\n";
       for (const auto& c : journal.controls(from, to))

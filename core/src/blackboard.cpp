@@ -41,6 +41,8 @@ std::string_view to_string(Refusal r) {
       return "agent not alive";
     case Refusal::WrongOrigin:
       return "sent by another process than the agent's";
+    case Refusal::BadWeight:
+      return "weight out of range";
   }
   return "?";
 }
@@ -198,6 +200,10 @@ SubmitResult Blackboard::submit(const Contribution& c) {
       return refuse(Refusal::Oversize, "a diagnostic name is too long");
     if (!std::isfinite(value)) return refuse(Refusal::NonFinite, "diagnostic '" + name + "'");
   }
+  if (!std::isfinite(c.weight)) return refuse(Refusal::NonFinite, "weight");
+  if (!(c.weight > 0.0) || c.weight > lim.max_weight)
+    return refuse(Refusal::BadWeight, "weight " + std::to_string(c.weight) + " not in (0, " +
+                                          std::to_string(lim.max_weight) + "]");
   if (c.waypoints.size() > lim.max_waypoints)
     return refuse(Refusal::Oversize, std::to_string(c.waypoints.size()) + " waypoints");
   for (const auto& w : c.waypoints) {
@@ -242,6 +248,8 @@ SubmitResult Blackboard::submit(const Contribution& c) {
   std::fill(delta.begin(), delta.end(), 0.0);
   for (std::size_t k = 0; k < index_.size(); ++k) delta[index_[k]] = c.deltas[k].second;
   normalise(actor, delta, params_.delta_pos, params_.delta_or);
+  if (c.weight != 1.0)
+    for (double& v : delta) v *= c.weight;
   // A placement the database cannot take is dropped with its reason, the motion still applies:
   // refusing the whole contribution would cost the operator the tick's motion too.
   pending_waypoints_[agent].clear();

@@ -109,7 +109,8 @@ CREATE TABLE contribution (
   delta_dofs TEXT NOT NULL,
   delta_values BLOB NOT NULL,
   diagnostic_names TEXT NOT NULL,
-  diagnostic_values BLOB NOT NULL
+  diagnostic_values BLOB NOT NULL,
+  weight REAL NOT NULL
 ) STRICT;
 CREATE INDEX contribution_by_tick ON contribution (tick);
 CREATE TABLE contribution_waypoint (
@@ -695,7 +696,8 @@ struct Journal::Impl {
     insert_contribution = prepare(d, file,
                                   "INSERT INTO contribution (tick, agent, actor, origin, "
                                   "delta_dofs, delta_values, diagnostic_names, "
-                                  "diagnostic_values) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+                                  "diagnostic_values, weight) VALUES (?1, ?2, ?3, ?4, ?5, ?6, "
+                                  "?7, ?8, ?9)");
     insert_contribution_waypoint = prepare(
         d, file,
         "INSERT INTO contribution_waypoint VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
@@ -925,6 +927,8 @@ void Journal::record_contribution(const Contribution& c) {
     throw std::invalid_argument("journal: a contribution of session '" + c.session_id +
                                 "', not of '" + j.session.session_id + "'");
   if (c.tick > kMaxTick) throw std::invalid_argument("journal: a tick beyond 2^63 - 1");
+  if (!std::isfinite(c.weight))
+    throw std::invalid_argument("journal: a contribution's weight must be finite");
   j.write([&] {
     sqlite3* db = j.db.get();
     {
@@ -940,6 +944,7 @@ void Journal::record_contribution(const Contribution& c) {
       j.names_json(j.json2, c.diagnostics, j.blob2);
       bind_text(s, 7, j.json2);
       bind_blob(s, 8, j.blob2);
+      sqlite3_bind_double(s, 9, c.weight);
       step_done(db, j.file, s, "writing a contribution");
     }
     if (!c.waypoints.empty())
@@ -1240,7 +1245,7 @@ JournalReader::JournalReader(const std::filesystem::path& file,
                        "committed_unix_ns FROM tick WHERE tick = ?1");
   r.contributions = prepare(db, file,
                             "SELECT id, tick, agent, actor, origin, delta_dofs, delta_values, "
-                            "diagnostic_names, diagnostic_values FROM contribution "
+                            "diagnostic_names, diagnostic_values, weight FROM contribution "
                             "WHERE tick BETWEEN ?1 AND ?2 ORDER BY tick, id");
   r.contribution_waypoints = prepare(db, file,
                                      "SELECT actor, x, y, z, tolerance, label, armed, roll, "
@@ -1347,6 +1352,7 @@ std::vector<Contribution> JournalReader::contributions(std::uint64_t from, std::
       c.origin = column_text(s, 4);
       c.deltas = r.named(s, 5, 6);
       c.diagnostics = r.named(s, 7, 8);
+      c.weight = sqlite3_column_double(s, 9);
       out.push_back(std::move(c));
     }
   }

@@ -336,6 +336,7 @@ msg::Contribution to_msg(const Contribution& c) {
     m.deltas()[i].dof(c.deltas[i].first);
     m.deltas()[i].delta(c.deltas[i].second);
   }
+  m.weight(c.weight);
   fill_diagnostics(c.diagnostics, m.diagnostics());
   fill_waypoints(c.waypoints, m.waypoints());
   return m;
@@ -349,6 +350,7 @@ Contribution from_msg(const msg::Contribution& m) {
   c.actor = m.actor();
   c.deltas.reserve(m.deltas().size());
   for (const auto& d : m.deltas()) c.deltas.emplace_back(d.dof(), d.delta());
+  c.weight = m.weight();
   c.diagnostics = diagnostics_from(m.diagnostics());
   c.waypoints = waypoints_from(m.waypoints());
   return c;

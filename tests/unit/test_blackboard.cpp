@@ -117,6 +117,33 @@ TEST_F(BlackboardTest, SumsNormalisedContributions) {
 }
 
 // The sum is taken in agent-id order, so arrival order cannot change a single bit.
+// A contribution's weight scales its normalised step: a repulsion of weight 3 outweighs two
+// agents pushing the other way, each at one Δpos.
+TEST_F(BlackboardTest, AWeightScalesTheNormalisedStep) {
+  auto bb = make({agent("a", 1), agent("b", 1), agent("r", 1)}, 0.1, 0.05);
+  ASSERT_TRUE(bb.submit(contrib("a", 0, {{"x", 7.0}})).accepted());
+  ASSERT_TRUE(bb.submit(contrib("b", 0, {{"x", 0.1}, {"y", 1e-9}})).accepted());
+  auto r = contrib("r", 0, {{"x", -1e-6}, {"theta", 2.0}});
+  r.weight = 3.0;
+  ASSERT_TRUE(bb.submit(r).accepted());
+  bb.step();
+  EXPECT_NEAR(bb.configuration()[0][0], 0.1 + 0.1 * (1 / std::sqrt(1 + 1e-16)) - 0.3, 1e-12);
+  EXPECT_NEAR(bb.configuration()[0][2], 3 * 0.05, 1e-15);  // rotations scale too
+  // The largest weight the limits allow is taken as it is; a weight below 1 makes a shorter step.
+  r.tick = 1;
+  r.weight = Limits{}.max_weight;
+  bb.set_configuration({{0, 0, 0, 0}, {0.5}});
+  ASSERT_TRUE(bb.submit(r).accepted());
+  bb.step();
+  EXPECT_NEAR(bb.configuration()[0][0], -1.0, 1e-12);
+  r.tick = 2;
+  r.weight = 0.25;
+  r.deltas = {{"y", 4.0}};
+  ASSERT_TRUE(bb.submit(r).accepted());
+  bb.step();
+  EXPECT_NEAR(bb.configuration()[0][1], 0.025, 1e-15);
+}
+
 TEST_F(BlackboardTest, SumDoesNotDependOnArrivalOrder) {
   std::mt19937_64 rng(99);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -178,6 +205,17 @@ TEST_F(BlackboardTest, EveryRefusalReasonIsCountedAndLeavesTheStateAlone) {
     auto c = base({{"x", 1}});
     c.diagnostics = {{"length", nan}};
     cases.push_back({"NaN diagnostic", Refusal::NonFinite, nothing, c});
+  }
+  {
+    auto c = base({{"x", 1}});
+    c.weight = nan;
+    cases.push_back({"NaN weight", Refusal::NonFinite, nothing, c});
+    c.weight = inf;
+    cases.push_back({"Inf weight", Refusal::NonFinite, nothing, c});
+    for (double w : {0.0, -1.0, 10.5}) {
+      c.weight = w;
+      cases.push_back({"weight out of (0, 10]", Refusal::BadWeight, nothing, c});
+    }
   }
   {
     auto c = base({{"x", 1}});

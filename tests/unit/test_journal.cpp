@@ -131,6 +131,7 @@ TEST_F(JournalTest, RoundTripsEveryField) {
   c.tick = 0;
   c.actor = "arm";
   c.deltas = {{"shoulder", -0.0}, {"elbow", 1e-310}};
+  c.weight = 2.5;
   c.diagnostics = {{"weird \"name\" \\ \n\t\x01 \xc3\xa9", 0.1 + 0.2}, {"", -1.5}};
   c.origin = "pid 42 on host";
   c.waypoints = {Waypoint{"arm", -0.0, 2, 3, 0.2, "button", false}};
@@ -241,6 +242,8 @@ TEST_F(JournalTest, RoundTripsEveryField) {
   EXPECT_EQ(cs[0].deltas[0].first, "shoulder");
   EXPECT_SAME_DOUBLE(cs[0].deltas[0].second, -0.0);
   EXPECT_SAME_DOUBLE(cs[0].deltas[1].second, 1e-310);
+  EXPECT_EQ(cs[0].weight, 2.5);
+  EXPECT_EQ(cs[1].weight, 1.0);
   ASSERT_EQ(cs[0].diagnostics.size(), 2u);
   EXPECT_EQ(cs[0].diagnostics[0].first, c.diagnostics[0].first);
   EXPECT_EQ(cs[0].diagnostics[1].first, "");

@@ -49,6 +49,10 @@ struct Contribution {
   // (actor and armed are the blackboard's to set). The operator's button places them: riding
   // with the contribution, they take effect at the same tick in every lockstep run.
   std::vector<Waypoint> waypoints;
+  // How many steps of Δpos / Δor the normalised direction is worth: 1 for every agent but one
+  // that must outweigh the others' sum (a repulsion near an obstacle), at most
+  // Limits::max_weight.
+  double weight = 1.0;
 };
 
 enum class Refusal : std::uint8_t {
@@ -67,8 +71,9 @@ enum class Refusal : std::uint8_t {
   Duplicate,     // a second contribution for the same tick
   AgentLost,     // the agent is not (or no longer) alive
   WrongOrigin,   // sent by another process than the agent's latest incarnation
+  BadWeight,     // a weight that is not > 0 or exceeds the limit
 };
-inline constexpr std::size_t kRefusalCount = 15;
+inline constexpr std::size_t kRefusalCount = 16;
 
 std::string_view to_string(Refusal r);
 
@@ -77,6 +82,7 @@ struct Limits {
   std::size_t max_diagnostics = 64;
   std::size_t max_name_length = 128;
   std::size_t max_waypoints = 64;  // in the database, and per contribution
+  double max_weight = 10.0;        // Contribution::weight: at most this many Δpos / Δor a tick
 };
 
 // A serial chain whose aspect (the sign of its Jacobian's determinant, ik.hpp) the database
@@ -209,7 +215,8 @@ class Blackboard {
 };
 
 // Scales the translational entries of `delta` (a vector over `actor`'s DOFs) to Euclidean
-// length delta_pos and the rotational entries to delta_or; a zero part stays zero.
+// length delta_pos and the rotational entries to delta_or; a zero part stays zero. (The
+// blackboard then multiplies by the contribution's weight.)
 // Overflow-safe for any finite input.
 void normalise(const Actor& actor, std::vector<double>& delta, double delta_pos, double delta_or);
 

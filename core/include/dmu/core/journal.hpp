@@ -33,7 +33,8 @@ class JournalError : public std::runtime_error {
 };
 
 // The schema this build writes and reads (PRAGMA user_version of the file).
-inline constexpr int kJournalSchemaVersion = 2;
+inline constexpr int kJournalSchemaVersion =
+    3;  // 2: waypoint orientations, 3: contribution weights
 
 struct JournalActor {
   std::string name;
