@@ -49,7 +49,11 @@ goal: {actor: bottle, target: seat, tolerance: 0.03}
 agents:
   - {id: carry, kind: attraction, actor: bottle, dofs: [x, y, z], rate: 3,
      params: {target: seat, via: [above-trap]}}
-  - {id: bottle-repulsion, kind: repulsion, actor: bottle, dofs: [x, y, z, roll, pitch, yaw]}
+  # Clearance mode, 2 cm: the forearms hold the bottle 6-7.5 cm off, and in its seat it stands
+  # on the cradle (within the goal's 3 cm). With the default 5 Δpos (5 cm) the two repulsions
+  # pushed bottle and manikin apart and the bottle fled forward.
+  - {id: bottle-repulsion, kind: repulsion, actor: bottle, dofs: [x, y, z, roll, pitch, yaw],
+     params: {safety_distance: 0.02}}
   - {id: walk, kind: attraction, actor: manikin, dofs: [x, y, theta],
      params: {follow: bottle, standoff: 0.40}}
   # The hands on the bottle's neck, just outside its surface.
@@ -61,4 +65,5 @@ agents:
      dofs: [lumbar_flexion, right_shoulder_flexion, right_shoulder_abduction,
             right_shoulder_rotation, right_elbow],
      params: {on: bottle, on_point: [0.115, 0, 0.45], link: right_palm, tolerance: 0.01}}
-  - {id: manikin-repulsion, kind: repulsion, actor: manikin, dofs: [x, y, theta, lumbar_flexion]}
+  - {id: manikin-repulsion, kind: repulsion, actor: manikin, dofs: [x, y, theta, lumbar_flexion],
+     params: {safety_distance: 0.02}}

@@ -43,8 +43,12 @@ agents:
      dofs: [shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3],
      params: {target: spot, link: tool, axis: [0, 0, 1], direction: [0, 1, 0],
               tolerance: 0.006, orientation_tolerance: 2, reach: 0.95}}
+  # Clearance mode, 2 cm: at the goal the probe's body ends 1 cm before the wall (its tip on the
+  # spot) and the base stands 1.6 cm from the cabinet; the default 5 Δpos (5 cm) held the base
+  # back out of the arm's reach.
   - {id: repulsion, kind: repulsion, actor: robot,
-     dofs: [x, y, theta, shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3]}
+     dofs: [x, y, theta, shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3],
+     params: {safety_distance: 0.02}}
   - {id: visual, kind: visibility, actor: robot, dofs: [x, y, theta], rate: 2,
      params: {target: spot, eye: camera, cone_min: 0.004, cone_max: 0.03}}
   # The manikin's head agent, unchanged, turns the camera with the wrist (at a lower priority

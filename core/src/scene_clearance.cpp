@@ -148,6 +148,8 @@ bool ActorClearance::pair_distance(std::size_t p, const Posed& pp, std::size_t o
   r.body_b = obstacles_[o].body;
   r.point_a = result.nearest_points[0];
   r.point_b = result.nearest_points[1];
+  r.box_a = Eigen::AlignedBox3d(pp.lo, pp.hi);
+  r.box_b = Eigen::AlignedBox3d(op.lo, op.hi);
   return true;
 }
 
@@ -164,6 +166,8 @@ bool ActorClearance::pair_collides(std::size_t p, const Posed& pp, std::size_t o
   r.colliding = true;
   r.body_a = parts_[p].body;
   r.body_b = obstacles_[o].body;
+  r.box_a = Eigen::AlignedBox3d(pp.lo, pp.hi);
+  r.box_b = Eigen::AlignedBox3d(op.lo, op.hi);
   // FCL's contact position is a vertex of one of the two triangles, often outside the other
   // body; the middle of the triangles' own intersection segment lies on both surfaces.
   const fcl::Contactd& contact = result.getContact(0);

@@ -1,6 +1,7 @@
 # A box that starts inside an obstacle's corner, drawn to a target that is itself in collision:
 # attraction alone ends colliding; with repulsion (at rate 1, so that it dominates the
-# attraction at rate 2, as in the paper) the box ends collision-free near the target.
+# attraction at rate 2, as in the paper) the box ends collision-free near the target. The
+# repulsion runs the paper's criterion (mode: line), which this scenario demonstrates.
 name: box-in-obstacle
 # The box starts inside the obstacle: the test is the repulsion freeing it, so the path
 # collides from tick 0 (the verdict's path line says so) without counting against it.
@@ -24,4 +25,4 @@ targets:
 goal: {actor: part, target: goal, tolerance: 0.2}
 agents:
   - {id: attraction, kind: attraction, actor: part, dofs: [x, y], rate: 2}
-  - {id: repulsion, kind: repulsion, actor: part, dofs: [x, y]}
+  - {id: repulsion, kind: repulsion, actor: part, dofs: [x, y], params: {mode: line}}

@@ -33,6 +33,9 @@ struct ClearanceResult {
   int body_a = -1, body_b = -1;
   // Nearest points, world frame; a contact point (both the same) for an intersecting pair.
   Eigen::Vector3d point_a = Eigen::Vector3d::Zero(), point_b = Eigen::Vector3d::Zero();
+  // The two bodies' world boxes (bounds of their vertices, not always tight): what a caller needs
+  // to tell, say, a body standing above another.
+  Eigen::AlignedBox3d box_a, box_b;
 };
 
 class ActorClearance {
