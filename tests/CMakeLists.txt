@@ -10,6 +10,7 @@ add_executable(dmu_unit_tests
   unit/test_geometry.cpp
   unit/test_collision.cpp
   unit/test_scene_clearance.cpp
+  unit/test_clearance_paths.cpp
   unit/test_repulsion.cpp
   unit/test_kinematics.cpp
   unit/test_head.cpp

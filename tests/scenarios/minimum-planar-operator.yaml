@@ -5,9 +5,6 @@
 # operator's list, out of the U (back-out) and beside it (beside); from there attraction and
 # repulsion reach the goal alone. Replayed by tick, the run is the same every time.
 name: minimum-planar-operator
-# The paper's criterion (its figures): the repulsion here acts only once the surfaces cross, so
-# the path touches obstacles on the way; the verdict's path line still reports it.
-allow_path_collisions: true
 mode: lockstep
 angle_unit: deg
 delta_pos: 0.02

@@ -6,9 +6,6 @@
 # Without the via (minimum-planar.yaml) attraction and repulsion balance against the U's back
 # wall at (0.002, 0.258) and the run ends with exit 2, a local minimum.
 name: minimum-planar-via
-# The paper's criterion (its figures): the repulsion here acts only once the surfaces cross, so
-# the path touches obstacles on the way; the verdict's path line still reports it.
-allow_path_collisions: true
 mode: lockstep
 angle_unit: deg
 delta_pos: 0.02

@@ -16,9 +16,6 @@
 # The paper's visibility check under an aircraft trap (§IV, Fig. 12): the manikin must get to a
 # place from where the element under the floor is visible through the opening.
 name: minimum-trap-via
-# The paper's criterion (its figures): the repulsion here acts only once the surfaces cross, so
-# the path touches obstacles on the way; the verdict's path line still reports it.
-allow_path_collisions: true
 mode: lockstep
 angle_unit: deg
 delta_pos: 0.01
