@@ -191,25 +191,40 @@ test('the intersection lines the agents find are drawn and the colliding bodies 
   // A box that starts inside an obstacle's corner: repulsion pushes it out.
   const session = await startSession('viewer-lines', {
     scenario: path.join(process.env.DMU_TEST_SCENARIOS, 'box-in-obstacle.yaml'),
-    blackboardArgs: realtime(0.1),
+    blackboardArgs: realtime(0.2),
   });
   try {
     const page = await openPage(session);
     await answered(page, () => page.click('#start'));
-    await waitFor(page, () => (window.dmuViewer.state?.lines ?? []).some(
-      (l) => l.kind === 'repulsion' && l.segments.length >= 6));
-    const state = await viewer(page, () => window.dmuViewer.state);
+    const hasLine = () => (window.dmuViewer.state?.lines ?? []).some(
+      (l) => l.kind === 'repulsion' && l.segments.length >= 6);
+    await waitFor(page, hasLine);
     const scene = await viewer(page, () => window.dmuViewer.scene);
     const obstacle = scene.bodies.findIndex((b) => b.name === 'obstacle');
     const part = scene.bodies.findIndex((b) => b.actor === 'part');
+    // The screenshot must show the state whose line is looked for: the state read after two
+    // drawn frames, then the screenshot, then the same state still shown. The box leaves the
+    // obstacle within a few seconds, so a loaded machine may need a few tries.
+    let shot = null;
+    for (let attempt = 0; attempt < 40 && !shot; ++attempt) {
+      const shown = await page.evaluate(() => new Promise((done) => requestAnimationFrame(() =>
+        requestAnimationFrame(() => done(window.dmuViewer.state)))));
+      const line = (shown?.lines ?? []).find((l) => l.kind === 'repulsion' && l.segments.length >= 6);
+      if (!line) break;   // out of the obstacle already: fails below with what was seen
+      const png = PNG.sync.read(await page.screenshot());
+      const still = await viewer(page, () => window.dmuViewer.state);
+      if (still?.tick !== shown.tick || still?.session_id !== shown.session_id) continue;
+      const seg = line.segments;
+      const mid = [0, 1, 2].map((k) => (seg[k] + seg[k + 3]) / 2);
+      shot = { state: shown, png, p: await page.evaluate((q) => window.dmuViewer.project(q), mid) };
+    }
+    assert.ok(shot, 'no screenshot of a state with the repulsion line (the box left the obstacle first)');
+    const { state, p } = shot;
     assert.ok(state.colliding.includes(obstacle) && state.colliding.includes(part),
               `colliding ${state.colliding}, expected ${obstacle} and ${part}`);
     assert.ok(state.metrics.collision_length > 0);
     // The line's own colour (0xff3030, drawn over the meshes) near its first segment's middle.
-    const seg = state.lines.find((l) => l.kind === 'repulsion').segments;
-    const mid = [0, 1, 2].map((k) => (seg[k] + seg[k + 3]) / 2);
-    const p = await page.evaluate((q) => window.dmuViewer.project(q), mid);
-    const px = pixels(PNG.sync.read(await page.screenshot()));
+    const px = pixels(shot.png);
     let red = false;
     for (let dy = -3; dy <= 3 && !red; ++dy)
       for (let dx = -3; dx <= 3 && !red; ++dx) {
