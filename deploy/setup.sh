@@ -18,6 +18,7 @@ packages=(
   libspnav-dev                                              # SpaceMouse (spacenavd client)
   libboost-dev nlohmann-json3-dev                           # viewer: HTTP/WebSocket (Beast), JSON
   libgtest-dev                                              # tests
+  libompl-dev                                               # tests: plans OMPL.app problems
   iproute2 nftables                                         # tests: hosts as network namespaces
 )
 # The viewer's page is bundled with npm (three.js, uPlot from the npm registry). A Node.js the

@@ -25,7 +25,8 @@ add_executable(dmu_unit_tests
   unit/test_agent_runtime.cpp
   unit/test_journal.cpp
   unit/test_path_check.cpp
-  unit/test_orientation.cpp)
+  unit/test_orientation.cpp
+  unit/test_ompl_import.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
@@ -34,6 +35,24 @@ target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"
   DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios"
   DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
 gtest_discover_tests(dmu_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
+
+# OMPL plans a path for OMPL.app problems with a checker written as OMPL.app's; the import must
+# judge it as OMPL.app does. Built when OMPL (Debian's libompl-dev) is there. Not through
+# find_package(ompl): Debian's omplConfig.cmake names boost .so files that only the boost -dev
+# packages install, which libompl.so itself does not need.
+find_path(DMU_OMPL_INCLUDE_DIR ompl/geometric/planners/rrt/RRTConnect.h
+  PATH_SUFFIXES ompl-1.6 ompl-1.5 ompl)
+find_library(DMU_OMPL_LIBRARY NAMES ompl)
+if(DMU_OMPL_INCLUDE_DIR AND DMU_OMPL_LIBRARY)
+  add_executable(dmu_ompl_plan_tests unit/test_ompl_plan.cpp)
+  target_include_directories(dmu_ompl_plan_tests SYSTEM PRIVATE ${DMU_OMPL_INCLUDE_DIR})
+  target_link_libraries(dmu_ompl_plan_tests PRIVATE dmu::core ${DMU_OMPL_LIBRARY} assimp::assimp
+    fcl GTest::gtest_main dmu::warnings)
+  target_compile_definitions(dmu_ompl_plan_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}")
+  gtest_discover_tests(dmu_ompl_plan_tests PROPERTIES LABELS unit TIMEOUT 240)
+else()
+  message(STATUS "OMPL not found (libompl-dev): the OMPL.app path planning test is not built")
+endif()
 
 # The DDS adapter's conversions (no participant is created: the IDL types only).
 add_executable(dmu_convert_tests unit/test_convert.cpp)
