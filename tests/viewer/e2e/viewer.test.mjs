@@ -191,7 +191,9 @@ test('the intersection lines the agents find are drawn and the colliding bodies 
   // A box that starts inside an obstacle's corner: repulsion pushes it out.
   const session = await startSession('viewer-lines', {
     scenario: path.join(process.env.DMU_TEST_SCENARIOS, 'box-in-obstacle.yaml'),
-    blackboardArgs: realtime(0.2),
+    // Half a second a tick: the box is in the obstacle for 100 ticks, and a screenshot on a
+    // loaded machine can take longer than a shorter tick.
+    blackboardArgs: realtime(0.5),
   });
   try {
     const page = await openPage(session);
@@ -203,8 +205,8 @@ test('the intersection lines the agents find are drawn and the colliding bodies 
     const obstacle = scene.bodies.findIndex((b) => b.name === 'obstacle');
     const part = scene.bodies.findIndex((b) => b.actor === 'part');
     // The screenshot must show the state whose line is looked for: the state read after two
-    // drawn frames, then the screenshot, then the same state still shown. The box leaves the
-    // obstacle within a few seconds, so a loaded machine may need a few tries.
+    // drawn frames, then the screenshot, then the same state still shown (a few tries when a
+    // tick falls between them). The session ends by itself when the box is out.
     let shot = null;
     for (let attempt = 0; attempt < 40 && !shot; ++attempt) {
       const shown = await page.evaluate(() => new Promise((done) => requestAnimationFrame(() =>
@@ -232,7 +234,6 @@ test('the intersection lines the agents find are drawn and the colliding bodies 
         red = r > 200 && g < 90 && b < 90;
       }
     assert.ok(red, `no line drawn around (${p.x}, ${p.y})`);
-    session.ctl('stop');
   } finally {
     await session.stop();
   }
