@@ -85,8 +85,14 @@ std::vector<std::string> split(const std::string& s, char sep) {
 // tick), the column by its header name, both values. Empty when they are the same.
 std::string first_difference(const std::string& expected, const std::string& actual) {
   if (expected == actual) return {};
-  const auto want = split(expected, '\n');
-  const auto got = split(actual, '\n');
+  // Lines without the empty one after the last newline, so that a missing row is a missing row.
+  const auto lines = [](const std::string& text) {
+    auto l = split(text, '\n');
+    if (l.size() > 1 && l.back().empty()) l.pop_back();
+    return l;
+  };
+  const auto want = lines(expected);
+  const auto got = lines(actual);
   const auto header = split(want.empty() ? std::string() : want.front(), ',');
   std::ostringstream os;
   for (std::size_t r = 0; r < std::max(want.size(), got.size()); ++r) {
@@ -217,7 +223,7 @@ int main(int argc, char** argv) {
       for (char& ch : test)
         if (ch == '-') ch = '_';
       ::testing::RegisterTest(
-          "Golden", test.c_str(), nullptr, c.scenario.c_str(), __FILE__, __LINE__,
+          "Golden", test.c_str(), nullptr, nullptr, __FILE__, __LINE__,
           [c]() -> dmu::test::ProcessTest* { return new dmu::test::Golden(c); });
     }
   } catch (const std::exception& e) {
