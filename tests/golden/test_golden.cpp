@@ -134,6 +134,45 @@ class Golden : public ProcessTest {
     if (regenerating() && case_.reference != case_.name)
       GTEST_SKIP() << "compared with " << case_.reference
                    << "'s references, which it does not write";
+    // Lockstep repeats itself only while every agent answers every tick it is due: an agent
+    // the machine starves past its liveliness lease (1 s) or agent_timeout (2 s) is lost or
+    // late, and the session goes on without its contribution, by design. Such a run says
+    // nothing about the code; it is named, and the session run again (3 tries).
+    std::string unclean;
+    for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+      const fs::path dir = dir_ / ("run-" + std::to_string(attempt));
+      run(dir);
+      if (HasFatalFailure()) return;
+      unclean = timing_events(dir / "run" / "events.log");
+      if (unclean.empty()) return compare(dir / "run");
+      std::cout << "attempt " << attempt << " is not a clean lockstep run (an agent was lost or "
+                << "late; the machine is loaded?; files in " << dir
+                << ", removed if the test passes):\n"
+                << unclean;
+    }
+    FAIL() << kAttempts << " runs in a row lost an agent or waited for a late one, the last:\n"
+           << unclean;
+  }
+
+ private:
+  static constexpr int kAttempts = 3;
+
+  // The events of a run that depend on the machine's timing, one a line.
+  static std::string timing_events(const fs::path& events) {
+    std::istringstream in(read_file(events));
+    std::string out;
+    for (std::string line; std::getline(in, line);) {
+      const auto tab = line.find('\t');
+      if (tab == std::string::npos) continue;
+      const std::string kind = line.substr(tab + 1, line.find('\t', tab + 1) - tab - 1);
+      if (kind == "agent-lost" || kind == "agent-late") out += "  " + line + "\n";
+    }
+    return out;
+  }
+
+  // One session of the case: its agents, then the blackboard, results in dir/run.
+  void run(const fs::path& dir) {
+    fs::create_directories(dir);
     const std::string domain = std::to_string(domain_);
     std::vector<std::string> scenario_args;
     if (case_.scenario.starts_with("builtin:"))
@@ -146,13 +185,13 @@ class Golden : public ProcessTest {
     std::vector<std::string> list = {DMU_BLACKBOARD_EXE};
     list.insert(list.end(), scenario_args.begin(), scenario_args.end());
     list.push_back("--print-agents");
-    Process lister(list, dir_ / "agents.txt");
+    Process lister(list, dir / "agents.txt");
     ASSERT_EQ(lister.wait_exit(30s), 0) << lister.output();
     std::vector<std::unique_ptr<Process>> agents;
     std::istringstream lines(lister.output());
     std::size_t operators = 0;
     for (std::string kind, id; lines >> kind >> id;) {
-      const fs::path out = dir_ / (id + ".out");
+      const fs::path out = dir / (id + ".out");
       if (kind == "operator") {
         const auto rec = case_.replay.find(id);
         ASSERT_NE(rec, case_.replay.end()) << "cases.txt:" << case_.line << ": the operator '" << id
@@ -176,19 +215,24 @@ class Golden : public ProcessTest {
     std::vector<std::string> argv = {DMU_BLACKBOARD_EXE};
     argv.insert(argv.end(), scenario_args.begin(), scenario_args.end());
     argv.insert(argv.end(),
-                {"--domain", domain, "--results", (dir_ / "run").string(), "--progress", "1"});
-    Process bb(argv, dir_ / "blackboard.out");
+                {"--domain", domain, "--results", (dir / "run").string(), "--progress", "1"});
+    Process bb(argv, dir / "blackboard.out");
     const auto code = bb.wait_exit(150s);
     ASSERT_TRUE(code) << "still running after 150 s\n" << bb.output();
-    EXPECT_EQ(*code, case_.exit_code) << "cases.txt:" << case_.line << "\n" << bb.output();
     for (auto& a : agents) a->wait_exit(10s);  // they leave with the session
+    ASSERT_TRUE(fs::exists(dir / "run" / "trajectory.csv")) << bb.output();
+    ASSERT_TRUE(fs::exists(dir / "run" / "events.log")) << bb.output();
+    // A lost agent may change the verdict too: the exit code is checked on a clean run only.
+    if (timing_events(dir / "run" / "events.log").empty()) {
+      EXPECT_EQ(*code, case_.exit_code) << "cases.txt:" << case_.line << "\n" << bb.output();
+    }
+  }
 
+  // The run's trajectory.csv and view.csv against the references (or written as them).
+  void compare(const fs::path& results) {
     for (const std::string kind : {"trajectory", "view"}) {
-      const fs::path produced = dir_ / "run" / (kind + ".csv");
+      const fs::path produced = results / (kind + ".csv");
       const fs::path reference = kGolden / (case_.reference + "." + kind + ".csv");
-      if (kind == "trajectory") {
-        ASSERT_TRUE(fs::exists(produced)) << bb.output();
-      }
       if (regenerating()) {
         if (fs::exists(produced))
           fs::copy_file(produced, reference, fs::copy_options::overwrite_existing);
@@ -207,7 +251,6 @@ class Golden : public ProcessTest {
     }
   }
 
- private:
   Case case_;
 };
 
