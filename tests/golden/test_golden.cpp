@@ -259,6 +259,14 @@ class Golden : public ProcessTest {
 
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
+  // glibc's libm picks FMA/AVX2 variants of sin, cos, exp, log, pow, atan2, acos... by the CPU
+  // (ifunc), and they round differently in the last bit now and then: on this machine 3 of the
+  // cases differ with them off. The sessions run on the baseline x86-64 variants, which every
+  // x86-64 CPU executes alike, so that the references do not depend on the CPU they came from.
+  std::string tunables = "glibc.cpu.hwcaps=-AVX2,-FMA,-FMA4";
+  if (const char* t = std::getenv("GLIBC_TUNABLES"); t && *t)
+    tunables = std::string(t) + ":" + tunables;
+  setenv("GLIBC_TUNABLES", tunables.c_str(), 1);
   try {
     for (auto& c : dmu::test::read_cases(dmu::test::kGolden / "cases.txt")) {
       // A '-' would split a --gtest_filter (ctest runs each test through one).
