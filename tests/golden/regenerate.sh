@@ -21,7 +21,7 @@ regex='^Golden\.'
 if (($#)); then
   names=()
   for n in "$@"; do
-    grep -qE "^$n[[:space:]]" "$root/tests/golden/cases.txt" ||
+    grep -qE "^${n}[[:space:]]" "$root/tests/golden/cases.txt" ||
       { echo "regenerate: no case '$n' in tests/golden/cases.txt" >&2; exit 1; }
     names+=("${n//-/_}")
   done
@@ -29,5 +29,10 @@ if (($#)); then
 fi
 DMU_GOLDEN_REGENERATE=1 ctest --test-dir "$build" -R "$regex" -j"${DMU_JOBS:-2}" --output-on-failure
 ctest --test-dir "$build" -R "$regex" -j"${DMU_JOBS:-2}" --output-on-failure
-git -C "$root" status --short -- tests/golden
-echo "regenerate: say in the commit which behaviour changed, and why the trajectories above did"
+changed=$(git -C "$root" status --short -- 'tests/golden/*.csv')
+if [[ -z $changed ]]; then
+  echo "regenerate: no reference changed"
+else
+  echo "$changed"
+  echo "regenerate: say in the commit which behaviour changed, and why these references did"
+fi
