@@ -33,8 +33,8 @@ using test::AgentThread;
 constexpr auto kAnswerTimeout = 10s;  // only reached when something is broken
 
 // A planar mobile: attraction pulls x, y toward `far` (outside the limits: it never gets
-// there, x ends clamped at 3), `spin` turns theta by a constant step, alone on that DOF, so
-// that theta moves exactly at the ticks spin contributes.
+// there, x grows from 0 until clamped at 3, y stays 0), `spin` turns theta by a constant step,
+// alone on that DOF, so that theta moves exactly at the ticks spin contributes.
 const char* kRunning = R"(name: ctl
 delta_pos: 0.001
 delta_or: 1
@@ -611,7 +611,10 @@ TEST(Control, MoveSetsDofsClampedToTheirLimitsAndResetGoesBackToTheStart) {
   // x and y stay where the commands put them with attraction paused; spin keeps theta moving
   // (and the lockstep ticks listening: a tick with no agent due receives nothing).
   ASSERT_TRUE(run.send(command(ControlCommand::PauseAgent, "attraction")).applied);
-  const ControlAnswer moved = run.send(move({"x", "y", "theta"}, {5.0, 0.5, 4.0}, "mobile"));
+  // The session ticks on between the test's commands, as fast as its agents answer: by the
+  // move, attraction may have pushed x to its upper limit already (a test thread descheduled
+  // for ~0.3 s is 3000 ticks), so x goes to the lower limit, where attraction never takes it.
+  const ControlAnswer moved = run.send(move({"x", "y", "theta"}, {-5.0, 0.5, 4.0}, "mobile"));
   ASSERT_TRUE(moved.applied) << moved.text;
   EXPECT_TRUE(contains(moved.text, "moved 'mobile':")) << moved.text;
   ASSERT_TRUE(run.send(add_at({2, 2})).applied);
@@ -630,12 +633,14 @@ TEST(Control, MoveSetsDofsClampedToTheirLimitsAndResetGoesBackToTheStart) {
   const auto rows = run.trajectory();
   for (std::uint64_t k = moved.tick; k < reset.tick; ++k) {
     const Row& row = row_at(rows, k);
-    EXPECT_EQ(row.x, 3.0) << "tick " << k;  // x's upper limit
+    EXPECT_EQ(row.x, -1.0) << "tick " << k;  // x's lower limit
     EXPECT_EQ(row.y, 0.5) << "tick " << k;
   }
   // theta is continuous: wrapped into (-pi, pi] at the tick of the move, spun on from there.
   EXPECT_DOUBLE_EQ(row_at(rows, moved.tick).theta, 4.0 - 2 * std::numbers::pi);
-  EXPECT_NE(row_at(rows, moved.tick - 1).x, 3.0);
+  // Before the move attraction had x >= 0 and y = 0: the values above are the move's.
+  EXPECT_GE(row_at(rows, moved.tick - 1).x, 0.0);
+  EXPECT_EQ(row_at(rows, moved.tick - 1).y, 0.0);
   const Row& back = row_at(rows, reset.tick);
   EXPECT_EQ(back.x, 0.0);
   EXPECT_EQ(back.y, 0.0);
