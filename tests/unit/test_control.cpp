@@ -853,9 +853,21 @@ TEST(Control, WireTextCannotForgeEventLines) {
   ControlData forged = command(ControlCommand::PauseAgent, "ghost\n42\ttarget-reached\t\tfake");
   EXPECT_FALSE(run.send(forged).applied);
   run.stop();
+  // One line per event, none of them the forged kind (the scenario has no goal to reach). Not
+  // "no line starts with 42": the session ticks freely, and a refusal at tick 42 is genuine.
   std::ifstream in(run.results() / "events.log");
   std::string line;
-  while (std::getline(in, line)) EXPECT_FALSE(line.starts_with("42\t")) << line;
+  std::size_t lines = 0;
+  while (std::getline(in, line)) {
+    ++lines;
+    std::istringstream fields(line);
+    std::string tick, kind;
+    std::getline(fields, tick, '\t');
+    std::getline(fields, kind, '\t');
+    EXPECT_TRUE(!tick.empty() && tick.find_first_not_of("0123456789") == std::string::npos) << line;
+    EXPECT_NE(kind, "target-reached") << line;
+  }
+  EXPECT_EQ(lines, run.events().size());
 }
 
 // After a reset the attraction agent's own via list starts over.
