@@ -115,7 +115,10 @@ TEST(Session, LockstepWaitsWhenEveryAgentIsGone) {
     s.delta_pos = 0.0005;  // ~20000 ticks: still walking when it is lost
     s.goal->tolerance = 0.001;
     s.stop.max_ticks = 100000;
-    s.timing.startup_timeout = 0.3;
+    // Staying away, the agent is waited for this long. Coming back after 100 ms, it is waited
+    // for however late a loaded machine lets the test's thread bring it back: the timeout is
+    // then a bound (with 0.3 s, that thread descheduled 0.2 s would end the session).
+    s.timing.startup_timeout = comes_back ? 30.0 : 0.3;
     Session session(s, server, options("gone"));
     AgentThread a(bus, "attraction", "attraction");
     std::thread faults([&] {
