@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <numbers>
 #include <regex>
 #include <sstream>
@@ -88,13 +90,13 @@ class Operator : public dmu::test::ProcessTest {
     return *processes_.back();
   }
 
-  Process& daemon(const std::vector<std::string>& script) {
+  Process& daemon(const std::vector<std::string>& script, const std::string& name = "spacenavd") {
     std::string text;
     for (const auto& line : script) text += line + "\n";
-    std::ofstream(dir_ / "script.txt") << text;
-    Process& d = spawn(
-        {DMU_FAKE_SPACENAVD_EXE, "--socket", socket_, "--script", (dir_ / "script.txt").string()},
-        "spacenavd");
+    std::ofstream(dir_ / (name + ".txt")) << text;
+    Process& d = spawn({DMU_FAKE_SPACENAVD_EXE, "--socket", socket_, "--script",
+                        (dir_ / (name + ".txt")).string()},
+                       name);
     EXPECT_TRUE(d.wait_output("listening on " + socket_, 10s)) << d.output();
     return d;
   }
@@ -309,16 +311,51 @@ TEST_F(Operator, RecordedOperatorSolvesTheTrapLocalMinimum) {
 // A session driven live becomes a regression test: the recording of a realtime session driven
 // through spacenavd, replayed by tick in lockstep, moves the mobile the same way.
 TEST_F(Operator, RecordingOfALiveSessionReplaysInLockstep) {
-  daemon({"wait-client", "motion 350 0 0 0 0 0", "sleep 400", "motion 0 0 -350 0 100 0",
-          "sleep 400", "press 0", "release 0", "motion 0 0 0 0 0 0"});
-  Process& bb = blackboard(scenario("operator-drive.yaml"), "live");
-  Process& op = operator_bridge({"--record", (dir_ / "live.rec").string()});
-  ASSERT_TRUE(bb.wait_output("placed by operator (here)", 20s)) << bb.output() << op.output();
-  ASSERT_TRUE(wait_tick(bb, last_progress_tick(bb.output()).value_or(0) + 20)) << bb.output();
-  bb.kill(SIGINT);
-  ASSERT_EQ(bb.wait_exit(20s), 5) << bb.output();
-  ASSERT_EQ(op.wait_exit(20s), 0) << op.output();
-  const auto live = read_trajectory(dir_ / "live" / "trajectory.csv");
+  // The button press is one contribution: when the bridge's answer to that tick comes after the
+  // tick has ended (realtime ticks do not wait; the bridge also writes its recording then), the
+  // blackboard refuses it as stale and the placement is lost with it. Such a live run shows
+  // nothing to replay; it is run again, up to three times, and only for that reason.
+  std::string name;
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    name = "live-" + std::to_string(attempt);
+    socket_ = (dir_ / ("spnav-" + std::to_string(attempt) + ".sock")).string();
+    daemon({"wait-client", "motion 350 0 0 0 0 0", "sleep 400", "motion 0 0 -350 0 100 0",
+            "sleep 400", "press 0", "release 0", "motion 0 0 0 0 0 0"},
+           name + "-spacenavd");
+    Process& bb = blackboard(scenario("operator-drive.yaml"), name);
+    Process& op = operator_bridge({"--record", (dir_ / (name + ".rec")).string()}, name + "-op");
+    // The tick the bridge took the press at, from its recording (written as it applies input).
+    std::optional<std::uint64_t> pressed;
+    for (auto until = std::chrono::steady_clock::now() + 20s;
+         !pressed && std::chrono::steady_clock::now() < until; std::this_thread::sleep_for(10ms)) {
+      try {
+        for (const auto& e : dmu::load_recording((dir_ / (name + ".rec")).string()))
+          if (e.event.kind == dmu::InputKind::Press) pressed = e.tick;
+      } catch (const std::exception&) {
+        // not written yet
+      }
+    }
+    ASSERT_TRUE(pressed) << bb.output() << op.output();
+    // The placement is logged at the press's tick, before the progress line 10 ticks later.
+    ASSERT_TRUE(wait_tick(bb, *pressed + 10)) << bb.output();
+    const bool placed = bb.output().find("placed by operator (here)") != std::string::npos;
+    ASSERT_TRUE(wait_tick(bb, last_progress_tick(bb.output()).value_or(0) + 20)) << bb.output();
+    bb.kill(SIGINT);
+    ASSERT_EQ(bb.wait_exit(20s), 5) << bb.output();
+    ASSERT_EQ(op.wait_exit(20s), 0) << op.output();
+    if (placed) break;
+    // Lost only if the live session refused some of the bridge's answers as stale.
+    std::smatch m;
+    const std::string summary = read_file(dir_ / name / "summary.yaml");
+    ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"stale tick\": (\\d+)"))) << summary;
+    ASSERT_GT(std::stoi(m[1].str()), 0)
+        << "the press at tick " << *pressed << " was not placed, and no answer was stale\n"
+        << bb.output();
+    std::cout << "[ info ] " << name << ": the press at tick " << *pressed
+              << " came in a stale answer; the live run again\n";
+    ASSERT_LT(attempt, 3) << "three live runs lost their press in a stale answer";
+  }
+  const auto live = read_trajectory(dir_ / name / "trajectory.csv");
 
   // The same scene in lockstep, as long as the live run.
   std::string yaml = read_file(scenario("operator-drive.yaml"));
@@ -326,27 +363,45 @@ TEST_F(Operator, RecordingOfALiveSessionReplaysInLockstep) {
   yaml = std::regex_replace(yaml, std::regex(R"(max_ticks: \d+)"),
                             "max_ticks: " + std::to_string(live.back().tick));
   std::ofstream(dir_ / "lockstep.yaml") << yaml;
-  operator_bridge({"--replay", (dir_ / "live.rec").string()}, "replay");
+  operator_bridge({"--replay", (dir_ / (name + ".rec")).string()}, "replay");
   Process& replay = blackboard(dir_ / "lockstep.yaml", "replayed");
   ASSERT_EQ(replay.wait_exit(60s), 0) << replay.output();
   const auto replayed = read_trajectory(dir_ / "replayed" / "trajectory.csv");
   ASSERT_EQ(replayed.size(), live.size());
-  // Every input at the tick it was applied live. A live answer that came after its tick had
-  // ended (a loaded machine: 20 ms ticks) was refused as stale there but counts in the replay,
-  // a step of 1 cm each: the summary says how many there were.
-  std::smatch m;
-  const std::string summary = read_file(dir_ / "live" / "summary.yaml");
-  ASSERT_TRUE(std::regex_search(summary, m, std::regex("\"stale tick\": (\\d+)"))) << summary;
-  const double missed = std::stod(m[1].str());
-  const double step[3] = {0.01, 0.01, std::numbers::pi / 180};  // delta_pos, delta_pos, delta_or
-  for (std::size_t i = 0; i < live.size(); ++i)
-    for (std::size_t k = 0; k < 3; ++k) {
-      if (missed == 0) {
-        EXPECT_EQ(replayed[i].q[k], live[i].q[k]) << "tick " << live[i].tick;
-      }
-      EXPECT_LE(std::abs(replayed[i].q[k] - live[i].q[k]), missed * step[k] + 1e-9)
-          << "tick " << live[i].tick << ", " << missed << " stale live answers";
+  // Every motion the live session applied, at the tick it applied it. Realtime ticks (20 ms)
+  // do not wait: on a loaded machine the live bridge answered some tick after it had ended
+  // (refused as stale) or never saw its state (it takes the newest), so that tick moved nothing
+  // live; the replay, in lockstep, answers every tick. Those ticks aside the moves are the same,
+  // and where live missed none the trajectories are the same value for value.
+  const auto turn = [](double a, double b) {  // theta is continuous: the step across +-pi
+    return std::remainder(a - b, 2 * std::numbers::pi);
+  };
+  std::size_t applied = 0, missed = 0;
+  EXPECT_EQ(replayed[0].q, live[0].q);
+  for (std::size_t i = 1; i < live.size(); ++i) {
+    ASSERT_EQ(replayed[i].tick, live[i].tick);
+    const auto& l = live[i].q;
+    const auto& lb = live[i - 1].q;
+    const auto& r = replayed[i].q;
+    const auto& rb = replayed[i - 1].q;
+    if (live[i].contributors != "operator") {  // row i holds the contributions of tick i - 1
+      EXPECT_EQ(l, lb) << "tick " << live[i].tick << ": moved live without the operator";
+      missed += r != rb;
+      continue;
     }
+    ++applied;
+    EXPECT_EQ(replayed[i].contributors, "operator") << "tick " << live[i].tick;
+    for (std::size_t k = 0; k < 2; ++k)
+      EXPECT_NEAR(r[k] - rb[k], l[k] - lb[k], 1e-12) << "tick " << live[i].tick << ", DOF " << k;
+    EXPECT_NEAR(turn(r[2], rb[2]), turn(l[2], lb[2]), 1e-12) << "tick " << live[i].tick;
+  }
+  EXPECT_GT(applied, 0u);  // however few a loaded machine let through
+  if (missed == 0) {
+    for (std::size_t i = 0; i < live.size(); ++i)
+      EXPECT_EQ(replayed[i].q, live[i].q) << "tick " << live[i].tick;
+  }
+  std::cout << "[ info ] " << applied << " operator moves applied live, " << missed
+            << " ticks moved only in the replay (answered late or skipped live)\n";
   const std::string events = read_file(dir_ / "replayed" / "events.log");
   EXPECT_NE(events.find("placed by operator (here)"), std::string::npos) << events;
 }
