@@ -120,8 +120,20 @@ export async function startSession(name, { scenario = '', blackboardArgs = [], h
     if (r.status !== 0) throw new Error(`dmu-ctl ${args.join(' ')}: exit ${r.status}: ${r.stdout}${r.stderr}`);
     return r.stdout;
   };
+  // Ends the session with dmu-ctl stop, unless it has ended by itself: a session that reached
+  // its verdict while a loaded machine ran the test's previous steps is no failure. Resolves
+  // with the blackboard's exit code.
+  const end = async () => {
+    const r = spawnSync(exe.ctl, ['--timeout', '10', 'stop'], { env: childEnv, encoding: 'utf8' });
+    if (r.status !== 0) {
+      // Its exit may still be on the way (spawnSync held the event loop): waited for, bounded.
+      const code = await Promise.race([exited, new Promise((done) => setTimeout(() => done('running'), 10000))]);
+      if (code === 'running') throw new Error(`dmu-ctl stop: exit ${r.status}: ${r.stdout}${r.stderr}`);
+    }
+    return exited;
+  };
   return {
-    domain: lease.domain, dir, results, url, viewerPid, agents, ctl, blackboardExit: exited,
+    domain: lease.domain, dir, results, url, viewerPid, agents, ctl, end, blackboardExit: exited,
     async stop() {
       for (const c of children) if (c.exitCode === null && c.signalCode === null) c.kill('SIGTERM');
       await Promise.race([

@@ -5,7 +5,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { launchBrowser, startSession, agentTable, trajectory, events, PNG, sleep, scenarios } from './support.mjs';
+import { launchBrowser, startSession, agentTable, trajectory, events, PNG, scenarios } from './support.mjs';
 
 // Realtime at 20 ticks a second: slow enough for a browser to act between ticks on a loaded
 // CI machine, and the trap scenario still ends in seconds.
@@ -89,9 +89,11 @@ test('the page loads and draws the scene, then the manikin finds its posture', a
     await answered(page, () => page.click('#start'));
     await waitFor(page, () => window.dmuViewer.state?.tick > 20);
     if (SCREENSHOTS) fs.writeFileSync(path.join(SCREENSHOTS, 'viewer-trap-running.png'), await page.screenshot());
+    // The view goes on drawing: more frames come (waited for, not counted over a fixed second
+    // that a loaded machine may fill with fewer than five software-rendered frames).
     const frames = await viewer(page, () => window.dmuViewer.frames);
-    await sleep(1000);
-    assert.ok(await viewer(page, () => window.dmuViewer.frames) > frames + 5, 'the view stopped drawing');
+    await waitFor(page, (n) => window.dmuViewer.frames > n + 5, frames)
+      .catch(() => assert.fail('the view stopped drawing'));
     const code = await session.blackboardExit;  // the session runs to its verdict
     assert.equal(code, 0, 'the trap scenario should succeed');
     await waitFor(page, () => window.dmuViewer.state?.running === false ||
@@ -122,8 +124,7 @@ test('Pause stops that agent\'s contributions on the blackboard, Work resumes th
     await waitFor(page, (t) => window.dmuViewer.state?.tick > t + 10, worked.tick);
     table = agentTable(session.ctl('list'));
     assert.ok(table.cone.contributions > 0, table.cone.line);
-    session.ctl('stop');
-    await session.blackboardExit;
+    await session.end();
     // The blackboard's record: no contribution of the paused agent between the two answers.
     for (const row of trajectory(session.results)) {
       const tick = row.tick - 1;  // row k holds the contributions of tick k - 1
@@ -146,8 +147,7 @@ test('editing a rate changes the schedule', async () => {
     assert.equal(agentTable(session.ctl('list')).attraction.rate, 3);
     await answered(page, () => page.click('#start'));
     await waitFor(page, () => window.dmuViewer.state?.tick > 40);
-    session.ctl('stop');
-    await session.blackboardExit;
+    await session.end();
     const rows = trajectory(session.results).filter((r) => r.contributors.has('attraction'));
     assert.ok(rows.length >= 5, `attraction contributed at ${rows.length} ticks only`);
     for (const r of rows) assert.equal((r.tick - 1) % 3, 0, `attraction contributed at tick ${r.tick - 1}`);
@@ -232,7 +232,8 @@ test('the intersection lines the agents find are drawn and the colliding bodies 
         red = r > 200 && g < 90 && b < 90;
       }
     assert.ok(red, `no line drawn around (${p.x}, ${p.y})`);
-    session.ctl('stop');
+    // No dmu-ctl stop: by now the session may have reached its verdict and ended (a loaded
+    // machine takes tens of seconds over the tries above); stop() ends it either way.
   } finally {
     await session.stop();
   }
