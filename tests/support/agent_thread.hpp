@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -22,12 +23,15 @@ struct AgentThread {
   std::atomic<bool> stop{false};
   int code = -1;
   std::thread thread;
-  AgentThread(InProcessBus& b, std::string id, std::string kind) : bus(b) {
-    thread = std::thread([this, id, kind] {
+  AgentThread(InProcessBus& b, std::string id, std::string kind,
+              std::chrono::milliseconds display_period = AgentOptions{}.display_period)
+      : bus(b) {
+    thread = std::thread([this, id, kind, display_period] {
       AgentOptions o;
       o.id = id;
       o.kind = kind;
       o.host = "test";
+      o.display_period = display_period;
       code = run_agent(bus, o, stop);
     });
   }

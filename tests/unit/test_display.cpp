@@ -136,15 +136,20 @@ Recorded run_crossing(bool with_viewer) {
   Recorded run;
   std::atomic<bool> done{false};
   std::thread watcher;
+  // The bus keeps an agent's latest display only, so a watcher descheduled past the next one
+  // (30 ms later by default, when the box is out of the wall) never saw the first: the agent
+  // publishes one display per hour here, and the watcher takes what is left once the run ends.
   if (viewer)
     watcher = std::thread([&] {
       ViewerUpdate u;
-      while (!done.load())
-        if (viewer->take(u, Clock::now() + 20ms))
+      for (bool last = false; !last;) {
+        last = done.load();
+        if (viewer->take(u, last ? Clock::now() : Clock::now() + 20ms))
           for (auto& d : u.displays) run.displays.push_back(std::move(d));
+      }
     });
   {
-    test::AgentThread repulsion(bus, "repulsion", "repulsion");
+    test::AgentThread repulsion(bus, "repulsion", "repulsion", std::chrono::hours(1));
     run.ticks = session.run(stop).ticks;
   }
   run.end = session.blackboard().configuration();
