@@ -71,6 +71,24 @@ bool wait_tick(Process& bb, std::uint64_t tick, std::chrono::milliseconds timeou
   return false;
 }
 
+// Waits until the running session's trajectory (flushed at least once a second) shows DOF `k`
+// of the mobile beyond `value`: a realtime session on a loaded machine applies only some of the
+// bridge's answers, so a number of ticks does not say how far it went.
+bool wait_beyond(const fs::path& file, std::size_t k, double value,
+                 std::chrono::milliseconds timeout = 30s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    try {
+      for (const auto& r : read_trajectory(file))
+        if (r.q.size() == 3 && r.q[k] > value) return true;
+    } catch (const std::exception&) {
+      // a row being written
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  return false;
+}
+
 class Operator : public dmu::test::ProcessTest {
  protected:
   void SetUp() override {
@@ -152,6 +170,7 @@ TEST_F(Operator, SpaceMouseDeflectionMovesTheMobileUntilSpacenavdIsLost) {
   ASSERT_TRUE(bb.wait_output("agent 'operator': SpaceMouse: ", 20s)) << bb.output() << op.output();
   // Pushed right at full deflection: x grows by delta_pos (1 cm) a tick, 50 ticks a second.
   ASSERT_TRUE(wait_tick(bb, 100)) << bb.output();
+  ASSERT_TRUE(wait_beyond(dir_ / "run" / "trajectory.csv", 0, 0.51)) << bb.output();
   d.kill(SIGKILL);
   ASSERT_TRUE(bb.wait_output("spacenavd lost", 10s)) << bb.output() << op.output();
   const auto lost_at = last_progress_tick(bb.output());
@@ -216,6 +235,7 @@ TEST_F(Operator, KilledBridgeStopsAtOnceAndIsReportedLost) {
   Process& op = operator_bridge({});
   ASSERT_TRUE(bb.wait_output("agent 'operator': SpaceMouse: ", 20s)) << bb.output() << op.output();
   ASSERT_TRUE(wait_tick(bb, 60)) << bb.output();
+  ASSERT_TRUE(wait_beyond(dir_ / "run" / "trajectory.csv", 1, 0.31)) << bb.output();
   op.kill(SIGKILL);
   const auto killed = std::chrono::steady_clock::now();
   const auto killed_at = last_progress_tick(bb.output());
