@@ -51,7 +51,7 @@ target_compile_definitions(dmu_integration_tests PRIVATE
   DMU_TEST_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
   DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 add_dependencies(dmu_integration_tests dmu-blackboard dmu-agent dmu-ctl)
-gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT 180)
+gtest_discover_tests(dmu_integration_tests PROPERTIES LABELS integration TIMEOUT 300)
 add_subdirectory(operator)
 add_subdirectory(viewer)
 add_subdirectory(faults)

@@ -280,7 +280,10 @@ TEST_F(Processes, MillionTriangleSceneReachesAnAgent) {
   const std::string file = std::string(DMU_TEST_SCENARIOS) + "/million-triangles.yaml";
   auto r = agent("repulsion", "repulsion");
   auto bb = blackboard("run", {file});
-  const auto code = bb->wait_exit(120s);
+  // A bound on the exit, not a duration: sending and building the million triangles and
+  // re-checking the verdict over them took 77 s beside a full ctest -j2, 112 s inside one and
+  // more than 120 s inside ctest -j4 (0.97 s of it ticking).
+  const auto code = bb->wait_exit(280s);
   ASSERT_TRUE(code) << bb->output();
   EXPECT_EQ(*code, 0) << bb->output();  // no goal: max ticks is a normal end
   ASSERT_TRUE(r->wait_exit(20s));
