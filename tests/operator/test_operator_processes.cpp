@@ -470,8 +470,15 @@ TEST_F(Operator, KeyboardDrivesTheMobileAndPlacesATarget) {
     std::this_thread::sleep_for(100ms);  // a key's auto-repeat, 10 per second
   }
   press(" ");
-  press("p");
-  ASSERT_TRUE(bb.wait_output("placed by operator (here)", 20s)) << bb.output();
+  // A key's answer that comes after its 20 ms tick is refused as stale, and a placement with
+  // it (seen on a loaded machine): p again, until the blackboard has placed one.
+  bool placed = false;
+  for (int n = 0; n < 5 && !placed; ++n) {
+    press("p");
+    ASSERT_TRUE(wait_tick(bb, last_progress_tick(bb.output()).value_or(0) + 25)) << bb.output();
+    placed = bb.output().find("placed by operator (here)") != std::string::npos;
+  }
+  ASSERT_TRUE(placed) << bb.output();
   ::close(keys);  // the terminal closes: the bridge zeroes its input and says so
   ASSERT_TRUE(bb.wait_output("keyboard input closed", 20s)) << bb.output() << op.output();
   bb.kill(SIGINT);
