@@ -12,6 +12,7 @@
 #include <iterator>
 #include <random>
 
+#include "dmu/agents/registry.hpp"
 #include "dmu/core/journal.hpp"
 #include "dmu/core/ompl_import.hpp"
 #include "dmu/core/scenario.hpp"
@@ -191,6 +192,21 @@ int main(int argc, char** argv) {
   try {
     if (check_only) {
       dmu::Blackboard check(scenario.model, scenario.start, scenario.agents, {});
+      // What only the scene can tell (a target's name, an eye link, a DOF's kind): every
+      // agent is built as its process would build it, before any process starts.
+      const dmu::SessionDescription d = dmu::describe(scenario, session_id);
+      for (std::size_t i = 0; i < d.agents.size(); ++i) {
+        const dmu::AgentKind* kind = dmu::find_agent_kind(d.agents[i].kind);
+        try {
+          if (kind && kind->make)
+            (void)kind->make(d, d.agents[i]);
+          else if (kind && kind->check)
+            kind->check(d, i);
+        } catch (const dmu::AgentConfigError& e) {
+          std::cerr << "dmu-blackboard: " << scenario.source << ": " << e.what() << "\n";
+          return 1;
+        }
+      }
       std::cout << scenario.source << ": ok (" << scenario.agents.size() << " agents, "
                 << scenario.model.dof_count() << " DOF)\n";
       return 0;

@@ -24,7 +24,6 @@ add_library(dmu_core STATIC
   src/orientation.cpp
   src/blackboard.cpp
   src/scenario.cpp
-  src/agents.cpp
   src/agent_runtime.cpp
   src/session.cpp
   src/control_client.cpp
@@ -44,5 +43,7 @@ add_library(dmu_core STATIC
   src/journal.cpp)
 add_library(dmu::core ALIAS dmu_core)
 target_include_directories(dmu_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dmu_core PUBLIC yaml-cpp Eigen3::Eigen fcl Threads::Threads
+# The scenario parser checks agents' params through the kinds' registry (agents/), and the agent
+# runtime builds algorithms through it: a cycle until core is split (issue 15 item 1).
+target_link_libraries(dmu_core PUBLIC yaml-cpp Eigen3::Eigen fcl Threads::Threads dmu_agent_kinds
   PRIVATE assimp::assimp urdfdom::urdfdom_model SQLite::SQLite3 dmu::warnings)

@@ -4,6 +4,7 @@ add_executable(dmu_unit_tests
   unit/test_blackboard.cpp
   unit/test_scenario.cpp
   unit/test_agents.cpp
+  unit/test_agent_kinds.cpp
   unit/test_session.cpp
   unit/test_operator.cpp
   unit/test_control.cpp
@@ -26,7 +27,8 @@ add_executable(dmu_unit_tests
   unit/test_journal.cpp
   unit/test_path_check.cpp
   unit/test_orientation.cpp)
-target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
+target_link_libraries(dmu_unit_tests PRIVATE dmu::agent_kinds dmu::core GTest::gtest_main
+  dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
 target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"
@@ -41,7 +43,8 @@ target_link_libraries(dmu_convert_tests PRIVATE dmu::dds GTest::gtest_main dmu::
 gtest_discover_tests(dmu_convert_tests PROPERTIES LABELS unit TIMEOUT 60)
 
 # Integration: real dmu-blackboard and dmu-agent processes over Fast DDS, one domain per test.
-add_executable(dmu_integration_tests integration/test_processes.cpp integration/test_ctl.cpp)
+add_executable(dmu_integration_tests integration/test_processes.cpp integration/test_ctl.cpp
+  integration/test_check.cpp)
 target_link_libraries(dmu_integration_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(dmu_integration_tests PRIVATE

@@ -102,6 +102,10 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
         return std::nullopt;
       } catch (const AgentConfigError& e) {
         error = e.what();
+      } catch (const std::exception& e) {
+        // Whatever else a factory throws is still a start that failed: said on the bus and in
+        // the exit code, not an uncaught exception.
+        error = "agent '" + options.id + "' could not start: " + e.what();
       }
     }
     log("error: " + error);

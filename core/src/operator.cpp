@@ -6,7 +6,7 @@
 #include <numbers>
 #include <ostream>
 
-#include "agent_params.hpp"
+#include "dmu/agents/params.hpp"
 #include "dmu/core/orientation.hpp"
 
 namespace dmu {
@@ -254,9 +254,7 @@ OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
   using namespace agent_params;
   const AgentSpec& spec = d.agents.at(agent);
   const YAML::Node params = parse_params(spec);
-  check_keys(spec, params,
-             {"map", "dead_zone", "sensitivity", "crosstalk", "place_button", "next_button",
-              "targets", "tolerance", "place_orientation", "orientation_tolerance"});
+  check_schema(spec, params);
   OperatorParams p;
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");

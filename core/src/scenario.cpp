@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "dmu/agents/registry.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/orientation.hpp"
@@ -420,10 +421,38 @@ class Parser {
       }
       s.agents.push_back(std::move(spec));
     }
+    // Each agent against its kind's schema (agents/registry.hpp), once the entries themselves
+    // are known to be well formed.
+    for (std::size_t i = 0; i < s.agents.size(); ++i) check_kind(agents[i], s.agents[i], s);
     return s;
   }
 
  private:
+  void check_kind(const YAML::Node& a, const AgentSpec& spec, const Scenario& s) const {
+    const AgentKind* kind = find_agent_kind(spec.kind);
+    if (!kind) {
+      std::vector<std::string> names;
+      for (const auto& k : agent_registry()) names.push_back(k.name);
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      fail(a["kind"], "agent '" + spec.id + "': unknown kind '" + spec.kind + "'" +
+                          did_you_mean(spec.kind, names) + " (kinds: " + list + ")");
+    }
+    const Actor& actor = s.model.actors[*s.model.actor_index(spec.actor)];
+    for (std::size_t k = 0; k < spec.dofs.size(); ++k) {
+      const std::size_t di = *actor.dof_index(spec.dofs[k]);
+      if (kind->dofs != DofUse::Any && di < actor.root_dof_count())
+        fail(a["dofs"][k], "agent '" + spec.id + "' (" + spec.kind + ") drives joints only; '" +
+                               spec.dofs[k] + "' is a root DOF of '" + actor.name + "'");
+      if (kind->dofs == DofUse::RevoluteJoints && actor.dofs[di].kind != DofKind::Rotational)
+        fail(a["dofs"][k], "agent '" + spec.id + "' (" + spec.kind +
+                               ") drives revolute joints only; '" + spec.dofs[k] + "' is not one");
+    }
+    if (const auto problem = check_params(*kind, a["params"]))
+      fail(problem->node.IsDefined() ? problem->node : a,
+           "agent '" + spec.id + "' (" + spec.kind + "): " + problem->message);
+  }
+
   std::vector<double> numbers(const YAML::Node& n, std::size_t count,
                               const std::string& what) const {
     if (!n.IsSequence() || n.size() != count)

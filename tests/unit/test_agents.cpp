@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "dmu/agents/constant.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/scenario.hpp"
 

@@ -11,6 +11,8 @@
 #include <thread>
 
 #include "agent_thread.hpp"
+#include "dmu/agents/repulsion.hpp"
+#include "dmu/agents/visibility.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/inprocess_bus.hpp"

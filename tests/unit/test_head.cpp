@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "contributions.hpp"
+#include "dmu/agents/head.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/blackboard.hpp"
 #include "dmu/core/kinematics.hpp"

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "agent_thread.hpp"
+#include "dmu/agents/repulsion.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/scene_collision.hpp"
@@ -389,7 +390,7 @@ TEST_F(Repulsion, ModesAndParameters) {
   EXPECT_EQ(diagnostic(a, "clearance"), 0.0);
   for (const char* bad : {"{mode: sideways}", "{safety_distance: -1}", "{safety_distance: .nan}",
                           "{gain: 0}", "{d0: 1}"})
-    EXPECT_THROW(make_agent(with_params(bad), 1), AgentConfigError) << bad;
+    EXPECT_THROW(with_params(bad), ScenarioError) << bad;  // the parser checks the schema
 }
 
 // A part pushed at a wall by a constant agent: in clearance mode the repulsion stops it before

@@ -13,6 +13,7 @@
 
 #include "agent_thread.hpp"
 #include "contributions.hpp"
+#include "dmu/agents/ik.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/ik.hpp"
 #include "dmu/core/inprocess_bus.hpp"

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "contributions.hpp"
+#include "dmu/agents/visibility.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/collision.hpp"
 #include "dmu/core/scenario.hpp"

@@ -6,6 +6,7 @@
 #include <limits>
 #include <set>
 
+#include "dmu/agents/registry.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
@@ -94,18 +95,19 @@ void ViewerModel::set_description(SessionDescription description) {
   early_state_.reset();
   for (std::size_t i = 0; i < d.agents.size(); ++i) {
     try {
-      if (d.agents[i].kind == "visibility") {
-        const VisibilityParams p = visibility_params(d, i);
+      const AgentKind* kind = find_agent_kind(d.agents[i].kind);
+      if (!kind) continue;
+      if (kind->display.view_cone) {
+        const ConeView c = kind->display.view_cone(d, i);
         cones_.push_back(Cone{d.agents[i].id,
-                              p.actor,
-                              p.eye_link,
-                              {p.target.x(), p.target.y(), p.target.z()},
-                              p.cone_min});
-      } else if (d.agents[i].kind == "head") {
-        const HeadParams p = head_params(d, i);
-        for (std::size_t k = 0; k < p.dofs.size(); ++k)
-          comfort_.push_back(Comfort{p.actor, p.dofs[k], p.comfort[k].first, p.comfort[k].second});
+                              c.actor,
+                              c.eye_link,
+                              {c.target.x(), c.target.y(), c.target.z()},
+                              c.radius});
       }
+      if (kind->display.comfort)
+        for (const ComfortView& c : kind->display.comfort(d, i))
+          comfort_.push_back(Comfort{c.actor, c.dof, c.lower, c.upper});
     } catch (const AgentConfigError&) {
       // The agent itself reports its bad parameters; the view just goes without its cone.
     }

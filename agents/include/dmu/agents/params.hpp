@@ -1,0 +1,43 @@
+#pragma once
+// Reading an agent's scenario params (YAML flow text) in its factory. The scenario parser has
+// checked them against the kind's schema already (registry.hpp); what is left here are the
+// checks that need the scene (a target's name, a DOF's kind) or several parameters at once.
+// Every failure is an AgentConfigError naming the agent.
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
+#include <string>
+
+#include "dmu/core/agents.hpp"
+
+namespace dmu {
+struct Target;
+}
+
+namespace dmu::agent_params {
+
+// The params as a mapping ({} when there are none).
+YAML::Node parse_params(const AgentSpec& spec);
+// A finite number.
+double param_number(const AgentSpec& spec, const YAML::Node& n, const std::string& key);
+// Refuses params that break the kind's schema (registry.hpp). The parser has refused them with
+// their line already; a description built without it (tests, a hand-made one) meets it here.
+void check_schema(const AgentSpec& spec, const YAML::Node& params);
+
+// The target params.target names, or the goal's target when the params name none.
+const Target& named_target(const SessionDescription& d, const AgentSpec& spec,
+                           const YAML::Node& params);
+Eigen::Vector3d target_position(const SessionDescription& d, const AgentSpec& spec,
+                                const YAML::Node& params);
+
+// What the head and visibility agents share: an articulated actor, its eye link (params.eye,
+// default "eye") and a target.
+struct Viewer {
+  std::size_t actor;
+  std::size_t eye_link;
+  Eigen::Vector3d target;
+};
+Viewer find_viewer(const SessionDescription& d, const AgentSpec& spec, const YAML::Node& params);
+
+}  // namespace dmu::agent_params
