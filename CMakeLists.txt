@@ -38,6 +38,7 @@ find_package(Boost 1.74 REQUIRED CONFIG)    # Beast and Asio for the viewer, hea
 find_package(nlohmann_json 3.10 REQUIRED)  # the viewer's messages
 find_package(SQLite3 REQUIRED)             # the session journal (core/journal.cpp)
 
+add_subdirectory(common)
 add_subdirectory(idl)
 add_subdirectory(core)
 add_subdirectory(verify)
@@ -51,6 +52,7 @@ add_subdirectory(deploy/launcher)
 if(DMU_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
+  add_subdirectory(common/test)
   add_subdirectory(tests)
   add_subdirectory(verify/test)
 endif()

@@ -2,12 +2,12 @@
 // session, its ticks, the trajectory, the contributions, controls and events by tick range.
 
 #include <CLI/CLI.hpp>
-#include <charconv>
 #include <cmath>
 #include <iostream>
 #include <limits>
 #include <string>
 
+#include "dmu/common/number_text.hpp"
 #include "dmu/core/journal.hpp"
 
 namespace {
@@ -18,11 +18,6 @@ std::string csv(const std::string& s) {
   std::string out = "\"";
   for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
   return out + "\"";
-}
-
-std::string number(double v) {
-  char buf[32];
-  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
 }
 
 }  // namespace
@@ -83,7 +78,8 @@ int main(int argc, char** argv) {
       for (const auto& c : journal.contributions(from, to))
         for (const auto& [dof, delta] : c.deltas)
           std::cout << c.tick << ',' << csv(c.agent_id) << ',' << csv(c.actor) << ',' << csv(dof)
-                    << ',' << number(delta) << ',' << number(c.weight) << '\n';
+                    << ',' << dmu::common::shortest(delta) << ',' << dmu::common::shortest(c.weight)
+                    << '\n';
     } else if (*controls) {
       std::cout << "tick,issuer,command_id,command,agent,applied,answer\n";
       for (const auto& c : journal.controls(from, to))

@@ -45,4 +45,4 @@ add_library(dmu_core STATIC
 add_library(dmu::core ALIAS dmu_core)
 target_include_directories(dmu_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dmu_core PUBLIC yaml-cpp Eigen3::Eigen fcl Threads::Threads
-  PRIVATE assimp::assimp urdfdom::urdfdom_model SQLite::SQLite3 dmu::warnings)
+  PRIVATE dmu::common assimp::assimp urdfdom::urdfdom_model SQLite::SQLite3 dmu::warnings)

@@ -5,7 +5,7 @@ add_library(dmu::verify ALIAS dmu_verify)
 target_include_directories(dmu_verify PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # dmu::core for its scenario parser and journal reader only.
 target_link_libraries(dmu_verify PUBLIC dmu::core nlohmann_json::nlohmann_json Eigen3::Eigen
-  PRIVATE fcl yaml-cpp urdfdom::urdfdom_model dmu::warnings)
+  PRIVATE dmu::common fcl yaml-cpp urdfdom::urdfdom_model dmu::warnings)
 
 add_executable(dmu-verify src/main.cpp)
 target_link_libraries(dmu-verify PRIVATE dmu::verify CLI11::CLI11 dmu::warnings)

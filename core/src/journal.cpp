@@ -9,6 +9,8 @@
 #include <cmath>
 #include <limits>
 
+#include "dmu/common/number_text.hpp"
+
 namespace dmu {
 
 namespace {
@@ -1432,7 +1434,6 @@ void JournalReader::export_trajectory(std::ostream& out) const {
     for (const auto& dof : actor.dofs) out << ',' << actor.name << '.' << dof;
   out << ",contributors\n";
   std::string row;
-  char buf[32];
   const Use use(r.trajectory);
   while (step_row(r.db.get(), r.file, *use, "reading the trajectory")) {
     sqlite3_stmt* s = *use;
@@ -1441,9 +1442,8 @@ void JournalReader::export_trajectory(std::ostream& out) const {
     for (const auto& q : r.configuration(s, 1))
       for (double v : q) {
         // As session.cpp writes trajectory.csv: the shortest text that reads back exactly.
-        const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;
         row += ',';
-        row.append(buf, end);
+        common::append_shortest(row, v);
       }
     row += ',';
     const auto ids = parse_json_strings(column_text(s, 2), r.file);

@@ -7,17 +7,9 @@
 #include <ostream>
 #include <sstream>
 
+#include "dmu/common/number_text.hpp"
+
 namespace dmu {
-
-namespace {
-
-std::string format_number(double v) {
-  char buf[32];
-  const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;
-  return std::string(buf, end);
-}
-
-}  // namespace
 
 std::vector<RecordedEvent> parse_recording(std::istream& in, const std::string& source) {
   std::vector<RecordedEvent> events;
@@ -87,7 +79,7 @@ void write_recorded_event(std::ostream& out, const RecordedEvent& e) {
   switch (e.event.kind) {
     case InputKind::Motion:
       out << "motion";
-      for (double a : e.event.axes) out << ' ' << format_number(a);
+      for (double a : e.event.axes) out << ' ' << common::shortest(a);
       break;
     case InputKind::Press:
       out << "press " << e.event.button;

@@ -2,7 +2,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +10,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "dmu/common/number_text.hpp"
 #include "dmu/core/kinematics.hpp"
 
 namespace dmu {
@@ -28,20 +28,14 @@ constexpr double kRulaSideBendDegrees = 5.0;
 
 // --- text -------------------------------------------------------------------------------
 
-// Shortest text that reads back to the same double: the figures in the files are exact.
-std::string exact(double v) {
-  char buf[32];
-  const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;
-  return std::string(buf, end);
-}
+// The figures in the files are exact: the shortest text that reads back to the same double.
+using common::shortest;
 
 // For people: a fixed number of decimals, "n/a" when there is no number.
 std::string fixed(double v, int decimals) {
   if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   // "-0.0" reads as a sign where there is none.
-  std::string s(buf);
+  std::string s = common::fixed(v, decimals);
   if (s.find_first_not_of("-0.") == std::string::npos && s.front() == '-') s.erase(0, 1);
   return s;
 }
@@ -137,7 +131,7 @@ class JsonWriter {
     text_ += ": ";
     after_key_ = true;
   }
-  void number(double v) { scalar(std::isfinite(v) ? exact(v) : "null"); }
+  void number(double v) { scalar(std::isfinite(v) ? shortest(v) : "null"); }
   void number(std::optional<double> v) { v ? number(*v) : null(); }
   void integer(std::int64_t v) { scalar(std::to_string(v)); }
   void boolean(bool v) { scalar(v ? "true" : "false"); }
@@ -751,9 +745,9 @@ std::string view_csv(const std::vector<ViewSample>& samples) {
     for (bool b : {s.segment_free, s.cone_free, s.collision_free, s.in_view})
       csv += b ? ",1" : ",0";
     for (double v : {s.cone_length, s.collision_length, s.gaze_angle * kDegrees, s.eye_distance})
-      csv += ',' + exact(v);
+      csv += ',' + shortest(v);
     csv += ',';
-    if (s.cone_radius) csv += exact(*s.cone_radius);
+    if (s.cone_radius) csv += shortest(*s.cone_radius);
     csv += '\n';
   }
   return csv;
@@ -1194,9 +1188,9 @@ std::string goal_csv(const std::vector<GoalSample>& samples) {
   std::string csv = "tick,distance,collision_length,x,y,z\n";
   csv.reserve(csv.size() + samples.size() * 64);
   for (const auto& s : samples) {
-    csv += std::to_string(s.tick) + ',' + exact(s.distance) + ',';
-    if (s.collision_length) csv += exact(*s.collision_length);
-    for (double v : {s.x, s.y, s.z}) csv += ',' + exact(v);
+    csv += std::to_string(s.tick) + ',' + shortest(s.distance) + ',';
+    if (s.collision_length) csv += shortest(*s.collision_length);
+    for (double v : {s.x, s.y, s.z}) csv += ',' + shortest(v);
     csv += '\n';
   }
   return csv;

@@ -1,7 +1,6 @@
 #include "dmu/core/session.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -10,6 +9,7 @@
 #include <random>
 #include <sstream>
 
+#include "dmu/common/number_text.hpp"
 #include "dmu/core/journal.hpp"
 #include "dmu/core/orientation.hpp"
 #include "dmu/core/report.hpp"
@@ -350,13 +350,11 @@ struct Session::Impl {
     if (!trajectory.is_open()) return;
     row.clear();
     row += std::to_string(tick);
-    char buf[32];
     for (const auto& q : bb.configuration())
       for (double v : q) {
         // Shortest text that reads back to the same double: identical runs, identical bytes.
-        const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;
         row += ',';
-        row.append(buf, end);
+        common::append_shortest(row, v);
       }
     trajectory << row;
     trajectory << ',';

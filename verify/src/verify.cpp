@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "dmu/common/number_text.hpp"
 #include "dmu/core/journal.hpp"
 #include "path.hpp"
 #include "scene.hpp"
@@ -74,11 +75,7 @@ bool agrees(bool claimed, Tri found) {
   return found == Tri::Either || (found == Tri::Yes) == claimed;
 }
 
-std::string fixed(double v, int digits) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(digits) << v;
-  return os.str();
-}
+using common::fixed;
 
 std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
   std::string out;

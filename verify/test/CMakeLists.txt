@@ -5,7 +5,7 @@ include(GoogleTest)
 
 add_executable(dmu_verify_tests test_frames.cpp test_raycast.cpp test_path.cpp test_view.cpp
   test_program.cpp test_sessions.cpp)
-target_link_libraries(dmu_verify_tests PRIVATE dmu::verify dmu::core fcl GTest::gtest_main
+target_link_libraries(dmu_verify_tests PRIVATE dmu::verify dmu::core dmu::common fcl GTest::gtest_main
   dmu::warnings)
 # White-box: the library's own headers (scene.hpp) and the tests' support (in-process runs).
 target_include_directories(dmu_verify_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src

@@ -4,12 +4,12 @@
 
 #include <unistd.h>
 
-#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "dmu/common/number_text.hpp"
 #include "dmu/core/scenario.hpp"
 
 namespace dmu::verify::test {
@@ -44,9 +44,8 @@ inline void write_trajectory(const std::filesystem::path& dir, const Scenario& s
     text += std::to_string(k);
     for (const auto& q : rows[k])
       for (double v : q) {
-        char buf[32];
         text += ',';
-        text.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+        common::append_shortest(text, v);
       }
     text += ",\n";
   }

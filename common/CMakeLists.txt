@@ -1,0 +1,6 @@
+# dmu::common: number text, the lowest library (README.md).
+add_library(dmu_common STATIC src/number_text.cpp)
+add_library(dmu::common ALIAS dmu_common)
+target_include_directories(dmu_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(dmu_common PRIVATE dmu::warnings)
+# The tests (common/test) are added by the root CMakeLists.txt, after GoogleTest is found.
