@@ -4,20 +4,13 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
-#include <csignal>
 #include <iostream>
 
+#include "dmu/common/signals.hpp"
 #include "dmu/core/agent_runtime.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
-
-namespace {
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) {
-  g_stop.store(true);
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   std::string kinds;
@@ -40,12 +33,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (id.empty()) id = kind;
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  const std::atomic<bool>& stop = dmu::common::stop_on_signals();
   try {
     dmu::dds::DdsOptions options = dds_cli.options();
     dmu::dds::DdsAgentBus bus(options, id);
-    return dmu::run_agent(bus, dmu::dds::agent_process_options(id, kind, linger, quiet), g_stop);
+    return dmu::run_agent(bus, dmu::dds::agent_process_options(id, kind, linger, quiet), stop);
   } catch (const std::exception& e) {
     std::cerr << "dmu-agent " << id << ": " << e.what() << "\n";
     return 1;

@@ -4,7 +4,7 @@
 # ticks/s are compared with. Depends on Fast DDS only (its own IDL), not on dmu::core/dmu::dds.
 dmu_idl_library(dmu_bench_pingpong dmu::bench_pingpong IDL baseline/pingpong.idl)
 add_executable(dmu-bench-baseline baseline/main.cpp)
-target_link_libraries(dmu-bench-baseline PRIVATE dmu::bench_pingpong Threads::Threads dmu::warnings)
+target_link_libraries(dmu-bench-baseline PRIVATE dmu::bench_pingpong dmu::common Threads::Threads dmu::warnings)
 
 # The collision criterion against FCL's own all-contacts query, and its 3-DOF gradient against
 # a naive loop of 7 criteria (bench/collision). A small harness of its own (medians of

@@ -1,5 +1,5 @@
 add_executable(dmu-blackboard main.cpp)
-target_link_libraries(dmu-blackboard PRIVATE dmu::core dmu::verify dmu::dds CLI11::CLI11
+target_link_libraries(dmu-blackboard PRIVATE dmu::core dmu::common dmu::verify dmu::dds CLI11::CLI11
   dmu::warnings)
 install(TARGETS dmu-blackboard)
 

@@ -4,7 +4,6 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +11,7 @@
 #include <iterator>
 #include <random>
 
+#include "dmu/common/signals.hpp"
 #include "dmu/core/journal.hpp"
 #include "dmu/core/ompl_import.hpp"
 #include "dmu/core/scenario.hpp"
@@ -21,11 +21,6 @@
 #include "dmu/verify/verify.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) {
-  g_stop.store(true);
-}
 
 std::string new_session_id() {
   std::random_device rd;
@@ -186,8 +181,7 @@ int main(int argc, char** argv) {
   if (session_id.empty()) session_id = new_session_id();
   if (results.empty()) results = "results/" + scenario.name + "-" + timestamp() + "-" + session_id;
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  const std::atomic<bool>& stop = dmu::common::stop_on_signals();
   try {
     if (check_only) {
       dmu::Blackboard check(scenario.model, scenario.start, scenario.agents, {});
@@ -212,7 +206,7 @@ int main(int argc, char** argv) {
       so.scenario_base_dir = base_dir.string();
     }
     dmu::Session session(scenario, bus, so);
-    const dmu::SessionResult result = session.run(g_stop);
+    const dmu::SessionResult result = session.run(stop);
     dmu::print_summary(std::cout, scenario, result, session_id, results);
     const int code = dmu::exit_code(scenario, result);
     if (no_verify) return code;

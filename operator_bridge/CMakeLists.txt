@@ -18,10 +18,10 @@ target_link_libraries(dmu_spnav PUBLIC dmu::core ${SPNAV_LIBRARY} PRIVATE dmu::w
 
 # dmu-operator: the operator agent process (SpaceMouse, keyboard, replay).
 add_executable(dmu-operator operator_main.cpp)
-target_link_libraries(dmu-operator PRIVATE dmu::spnav dmu::core dmu::dds CLI11::CLI11 dmu::warnings)
+target_link_libraries(dmu-operator PRIVATE dmu::spnav dmu::core dmu::common dmu::dds CLI11::CLI11 dmu::warnings)
 install(TARGETS dmu-operator RUNTIME DESTINATION bin)
 
 # dmu-ctl: the control channel from a shell (agent table, pause/work, rates, targets, stop).
 add_executable(dmu-ctl ctl_main.cpp)
-target_link_libraries(dmu-ctl PRIVATE dmu::core dmu::dds CLI11::CLI11 dmu::warnings)
+target_link_libraries(dmu-ctl PRIVATE dmu::core dmu::common dmu::dds CLI11::CLI11 dmu::warnings)
 install(TARGETS dmu-ctl RUNTIME DESTINATION bin)

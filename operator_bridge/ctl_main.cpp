@@ -11,7 +11,6 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <ctime>
 #include <iostream>
 #include <limits>
@@ -22,16 +21,12 @@
 #include <thread>
 #include <vector>
 
+#include "dmu/common/signals.hpp"
 #include "dmu/core/control_client.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) {
-  g_stop.store(true);
-}
 
 // Exit codes (also in --help).
 constexpr int kApplied = 0;
@@ -159,10 +154,10 @@ class Ctl {
       std::cout << dmu::format_agent_table(status());
       return kApplied;
     }
-    install_signals();
+    const std::atomic<bool>& stop = dmu::common::stop_on_signals();
     const bool tty = ::isatty(1) != 0;
     std::string shown;
-    while (!g_stop.load()) {
+    while (!stop.load()) {
       const auto st = bus().status(dmu::Clock::now());
       if (st) {
         const std::string text = dmu::format_agent_table(*st);
@@ -186,9 +181,9 @@ class Ctl {
   }
 
   int events() {
-    install_signals();
+    const std::atomic<bool>& stop = dmu::common::stop_on_signals();
     dmu::ControlBus& b = bus();
-    while (!g_stop.load())
+    while (!stop.load())
       if (auto e = b.next_event(dmu::Clock::now() + std::chrono::milliseconds(100)))
         std::cout << dmu::format_event(*e) << std::endl;
     return kApplied;
@@ -199,10 +194,6 @@ class Ctl {
   dmu::Clock::duration timeout() const {
     return std::chrono::duration_cast<dmu::Clock::duration>(
         std::chrono::duration<double>(timeout_));
-  }
-  static void install_signals() {
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
   }
   static std::string clock_text() {
     const std::time_t t = std::time(nullptr);

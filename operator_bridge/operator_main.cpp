@@ -11,11 +11,11 @@
 #include <atomic>
 #include <cerrno>
 #include <cmath>
-#include <csignal>
 #include <fstream>
 #include <iostream>
 #include <thread>
 
+#include "dmu/common/signals.hpp"
 #include "dmu/core/agent_runtime.hpp"
 #include "dmu/core/operator.hpp"
 #include "dmu/dds/cli.hpp"
@@ -23,11 +23,6 @@
 #include "spnav_device.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) {
-  g_stop.store(true);
-}
 
 // The SpaceMouse: reconnects to spacenavd until stopped. A lost connection zeroes the input
 // at once (the deadman) and says so; the agent keeps answering, with nothing to do.
@@ -264,11 +259,10 @@ int main(int argc, char** argv) {
     dmu::write_recording_header(record_file);
   }
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  const std::atomic<bool>& stop = dmu::common::stop_on_signals();
   // libspnav writes to its socket with write(2): a spacenavd that dies mid-request must not
   // kill the bridge.
-  std::signal(SIGPIPE, SIG_IGN);
+  dmu::common::ignore_broken_pipes();
   // Set when the session's params are known, read by the keyboard thread.
   std::atomic<int> place_button{0}, next_button{1};
   std::unique_ptr<RawTerminal> terminal;
@@ -310,7 +304,7 @@ int main(int argc, char** argv) {
         reader = std::thread([&] { read_spacemouse(*live, reader_stop, quiet); });
       }
     }
-    code = dmu::run_agent(bus, ao, g_stop);
+    code = dmu::run_agent(bus, ao, stop);
   } catch (const std::exception& e) {
     std::cerr << "dmu-operator " << id << ": " << e.what() << "\n";
     code = 1;

@@ -15,7 +15,7 @@ target_link_libraries(dmu_web_server PUBLIC dmu::viewer_model PRIVATE Boost::hea
   Threads::Threads dmu::warnings)
 
 add_executable(dmu-viewer main.cpp)
-target_link_libraries(dmu-viewer PRIVATE dmu::web_server dmu::dds CLI11::CLI11 dmu::warnings)
+target_link_libraries(dmu-viewer PRIVATE dmu::web_server dmu::common dmu::dds CLI11::CLI11 dmu::warnings)
 install(TARGETS dmu-viewer RUNTIME DESTINATION bin)
 
 # The page: three.js and uPlot from the npm registry, pinned by package-lock.json, bundled by

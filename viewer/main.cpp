@@ -6,19 +6,15 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
-#include <csignal>
 #include <filesystem>
 #include <iostream>
 
+#include "dmu/common/signals.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 #include "dmu/viewer/viewer_service.hpp"
 
 namespace {
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) {
-  g_stop.store(true);
-}
 
 // The page bundled at build time, beside the executable (build tree) or installed.
 std::filesystem::path default_web_root(const char* argv0) {
@@ -60,9 +56,8 @@ int main(int argc, char** argv) {
                  "with npm and esbuild) or give --web\n";
     return 1;
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
-  std::signal(SIGPIPE, SIG_IGN);  // a browser that goes away mid-write is an error code
+  const std::atomic<bool>& stop = dmu::common::stop_on_signals();
+  dmu::common::ignore_broken_pipes();  // a browser that goes away mid-write is an error code
   try {
     const dmu::dds::DdsOptions options = dds_cli.options("dmu-viewer");
     dmu::dds::DdsViewerBus bus(options);
@@ -76,7 +71,7 @@ int main(int argc, char** argv) {
     std::cout << "dmu-viewer: open http://" << shown << ":" << viewer.port() << "/ (DDS domain "
               << options.domain << ")" << std::endl;
     if (!quiet) std::cerr << "dmu-viewer: serving " << root.string() << std::endl;
-    viewer.run(g_stop);
+    viewer.run(stop);
     if (!quiet) std::cerr << "dmu-viewer: stopped" << std::endl;
     return 0;
   } catch (const std::exception& e) {

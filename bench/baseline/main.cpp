@@ -11,15 +11,6 @@
 // takes the samples and wakes the main thread through a std::condition_variable; the main
 // thread does the publishing.
 
-#include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/publisher/DataWriter.hpp>
-#include <fastdds/dds/publisher/Publisher.hpp>
-#include <fastdds/dds/subscriber/DataReader.hpp>
-#include <fastdds/dds/subscriber/DataReaderListener.hpp>
-#include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <signal.h>
@@ -29,15 +20,24 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <condition_variable>
 #include <csignal>
-#include <cerrno>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -49,6 +49,7 @@
 #include <thread>
 #include <vector>
 
+#include "dmu/common/signals.hpp"
 #include "pingpongPubSubTypes.h"
 
 namespace {
@@ -69,9 +70,6 @@ const Duration_t kParticipantAnnouncement{0, 500'000'000};
 const Duration_t kHeartbeat{0, 50'000'000};
 constexpr int kMaxInstances = 256;  // more than --agents allows (see Node::reader)
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
-
 enum class Transport { Default, SharedMemory, Udp };
 
 struct Options {
@@ -82,9 +80,9 @@ struct Options {
   Transport transport = Transport::Default;
   std::string transport_name = "default";
   int domain = 0;
-  double timeout = 2.0;          // seconds to wait for the answers of a tick (blackboard: 2 s)
-  double startup_timeout = 30.0; // seconds to wait for every answerer to answer the warm-up
-  std::string summary;           // YAML file to write the figures to
+  double timeout = 2.0;           // seconds to wait for the answers of a tick (blackboard: 2 s)
+  double startup_timeout = 30.0;  // seconds to wait for every answerer to answer the warm-up
+  std::string summary;            // YAML file to write the figures to
 };
 
 void usage(std::ostream& os) {
@@ -122,8 +120,8 @@ Options parse(int argc, char** argv) {
     const long n = std::strtol(v.c_str(), &end, 10);
     if (v.empty() || *end != '\0' || n < lo || n > hi)
       throw std::invalid_argument(std::string(name) + " must be a whole number in " +
-                                  std::to_string(lo) + ".." + std::to_string(hi) + ", not '" +
-                                  v + "'");
+                                  std::to_string(lo) + ".." + std::to_string(hi) + ", not '" + v +
+                                  "'");
     return n;
   };
   for (; i < argc; ++i) {
@@ -179,7 +177,8 @@ class Node {
         qos.transport().user_transports.push_back(
             std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
     }
-    participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(o.domain, qos);
+    participant_ =
+        fdds::DomainParticipantFactory::get_instance()->create_participant(o.domain, qos);
     if (!participant_)
       throw std::runtime_error("cannot create a DDS participant on domain " +
                                std::to_string(o.domain));
@@ -259,25 +258,25 @@ struct StateSlot : fdds::DataReaderListener {
   }
 };
 
-int run_answerer(const Options& o) {
+int run_answerer(const Options& o, const std::atomic<bool>& stop) {
   // Go when the writer goes, however it ends.
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (getppid() == 1) return 1;
   StateSlot slot;
   Node node(o, "dmu-bench-answer " + std::to_string(o.index));
   auto* answer_writer = node.writer(node.topic<dmubench::PingAnswerPubSubType>(kAnswerTopic), 1);
-  auto* state_reader = node.reader(node.topic<dmubench::PingStatePubSubType>(kStateTopic), 1, &slot);
+  auto* state_reader =
+      node.reader(node.topic<dmubench::PingStatePubSubType>(kStateTopic), 1, &slot);
 
   std::optional<std::uint64_t> last;
   dmubench::PingAnswer answer;
   answer.answerer(o.index);
-  while (!g_stop.load()) {
+  while (!stop.load()) {
     dmubench::PingState s;
     {
       std::unique_lock lock(slot.mutex);
       auto newer = [&] { return slot.state && (!last || slot.state->tick() > *last); };
-      if (!slot.cv.wait_until(lock, Clock::now() + std::chrono::milliseconds(100), newer))
-        continue;
+      if (!slot.cv.wait_until(lock, Clock::now() + std::chrono::milliseconds(100), newer)) continue;
       s = *slot.state;
     }
     last = s.tick();
@@ -328,7 +327,8 @@ std::vector<pid_t> spawn_answerers(const Options& o) {
   // The real path, not /proc/self/exe, so that ps and perf show the answerers by name.
   char self[4096] = {};
   const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
-  if (len <= 0) throw std::runtime_error(std::string("readlink /proc/self/exe: ") + std::strerror(errno));
+  if (len <= 0)
+    throw std::runtime_error(std::string("readlink /proc/self/exe: ") + std::strerror(errno));
   std::vector<pid_t> pids;
   for (int i = 0; i < o.agents; ++i) {
     const std::string index = std::to_string(i);
@@ -336,9 +336,15 @@ std::vector<pid_t> spawn_answerers(const Options& o) {
     const pid_t pid = fork();
     if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
     if (pid == 0) {
-      const char* args[] = {"dmu-bench-baseline", "answer", "--index", index.c_str(),
-                            "--domain", domain.c_str(), "--transport",
-                            o.transport_name.c_str(), nullptr};
+      const char* args[] = {"dmu-bench-baseline",
+                            "answer",
+                            "--index",
+                            index.c_str(),
+                            "--domain",
+                            domain.c_str(),
+                            "--transport",
+                            o.transport_name.c_str(),
+                            nullptr};
       execv(self, const_cast<char* const*>(args));
       std::fprintf(stderr, "dmu-bench-baseline: exec: %s\n", std::strerror(errno));
       _exit(127);
@@ -370,7 +376,7 @@ double percentile(std::vector<float>& v, double p) {
   return static_cast<double>(v[k]);
 }
 
-int run_writer(const Options& o) {
+int run_writer(const Options& o, const std::atomic<bool>& stop) {
   std::vector<pid_t> children = spawn_answerers(o);
   int code = 0;
   try {
@@ -398,9 +404,9 @@ int run_writer(const Options& o) {
       std::size_t missing = n;
       published = Clock::now();
       state_writer->write(&state);
-      const auto deadline =
-          published + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout));
-      while (missing > 0 && !g_stop.load()) {
+      const auto deadline = published + std::chrono::duration_cast<Clock::duration>(
+                                            std::chrono::duration<double>(timeout));
+      while (missing > 0 && !stop.load()) {
         const auto now = Clock::now();
         if (now >= deadline) break;
         inputs.clear();
@@ -427,7 +433,7 @@ int run_writer(const Options& o) {
 
     const auto first = Clock::now();
     std::uint64_t done = 0;
-    for (std::uint64_t t = 1; code == 0 && t <= o.ticks && !g_stop.load(); ++t) {
+    for (std::uint64_t t = 1; code == 0 && t <= o.ticks && !stop.load(); ++t) {
       for (auto& v : state.q()) v += 1e-3;
       if (tick_once(t, o.timeout, true) > 0) ++late_ticks;
       done = t;
@@ -443,10 +449,11 @@ int run_writer(const Options& o) {
       const double tps = seconds > 0 ? static_cast<double>(done) / seconds : 0.0;
       const double p50 = percentile(latencies_us, 0.50);
       const double p99 = percentile(latencies_us, 0.99);
-      std::printf("baseline: transport %s, %d answerers, %llu ticks in %.3f s: %.0f ticks/s; "
-                  "round trip p50 %.0f us, p99 %.0f us; late ticks %llu; start-up %.2f s\n",
-                  o.transport_name.c_str(), o.agents, static_cast<unsigned long long>(done),
-                  seconds, tps, p50, p99, static_cast<unsigned long long>(late_ticks), startup_s);
+      std::printf(
+          "baseline: transport %s, %d answerers, %llu ticks in %.3f s: %.0f ticks/s; "
+          "round trip p50 %.0f us, p99 %.0f us; late ticks %llu; start-up %.2f s\n",
+          o.transport_name.c_str(), o.agents, static_cast<unsigned long long>(done), seconds, tps,
+          p50, p99, static_cast<unsigned long long>(late_ticks), startup_s);
       if (!o.summary.empty()) {
         std::ofstream out(o.summary, std::ios::trunc);
         out << "transport: " << o.transport_name << "\n"
@@ -474,11 +481,10 @@ int run_writer(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  const std::atomic<bool>& stop = dmu::common::stop_on_signals();
   try {
     const Options o = parse(argc, argv);
-    return o.answer ? run_answerer(o) : run_writer(o);
+    return o.answer ? run_answerer(o, stop) : run_writer(o, stop);
   } catch (const std::exception& e) {
     std::cerr << "dmu-bench-baseline: " << e.what() << "\n";
     return 1;
