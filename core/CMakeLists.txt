@@ -41,7 +41,8 @@ add_library(dmu_core STATIC
   src/ik.cpp
   src/operator.cpp
   src/operator_input.cpp
-  src/journal.cpp)
+  src/journal.cpp
+  src/trajectory_csv.cpp)
 add_library(dmu::core ALIAS dmu_core)
 target_include_directories(dmu_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dmu_core PUBLIC yaml-cpp Eigen3::Eigen fcl Threads::Threads

@@ -9,7 +9,7 @@
 #include <cmath>
 #include <limits>
 
-#include "dmu/common/number_text.hpp"
+#include "dmu/core/trajectory_csv.hpp"
 
 namespace dmu {
 
@@ -1429,29 +1429,18 @@ std::vector<EventData> JournalReader::events(std::uint64_t from, std::uint64_t t
 
 void JournalReader::export_trajectory(std::ostream& out) const {
   Impl& r = *impl_;
-  out << "tick";
+  std::vector<std::string> columns;
   for (const auto& actor : r.session.actors)
-    for (const auto& dof : actor.dofs) out << ',' << actor.name << '.' << dof;
-  out << ",contributors\n";
+    for (const auto& dof : actor.dofs) columns.push_back(actor.name + '.' + dof);
+  out << trajectory_header(columns);
   std::string row;
   const Use use(r.trajectory);
   while (step_row(r.db.get(), r.file, *use, "reading the trajectory")) {
     sqlite3_stmt* s = *use;
     row.clear();
-    row += std::to_string(column_u64(s, 0));
-    for (const auto& q : r.configuration(s, 1))
-      for (double v : q) {
-        // As session.cpp writes trajectory.csv: the shortest text that reads back exactly.
-        row += ',';
-        common::append_shortest(row, v);
-      }
-    row += ',';
     const auto ids = parse_json_strings(column_text(s, 2), r.file);
-    for (std::size_t k = 0; k < ids.size(); ++k) {
-      if (k) row += ';';
-      row += ids[k];
-    }
-    row += '\n';
+    append_trajectory_row(row, column_u64(s, 0), r.configuration(s, 1),
+                          std::vector<std::string_view>(ids.begin(), ids.end()));
     out << row;
   }
 }

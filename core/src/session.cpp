@@ -9,11 +9,11 @@
 #include <random>
 #include <sstream>
 
-#include "dmu/common/number_text.hpp"
 #include "dmu/core/journal.hpp"
 #include "dmu/core/orientation.hpp"
 #include "dmu/core/report.hpp"
 #include "dmu/core/scene_collision.hpp"
+#include "dmu/core/trajectory_csv.hpp"
 
 namespace dmu {
 
@@ -235,6 +235,7 @@ struct Session::Impl {
   std::array<std::uint64_t, kRefusalCount> logged_refusals{};
   std::ofstream trajectory;
   std::string row;
+  std::vector<std::string_view> ids;          // a row's contributors
   std::vector<std::size_t> row_contributors;  // of the last step, row not written yet
   bool row_pending = false;
   std::ofstream events;
@@ -338,10 +339,7 @@ struct Session::Impl {
     events.open(dir / "events.log", std::ios::binary | std::ios::trunc);
     if (!trajectory || !events)
       throw std::runtime_error("cannot write the results folder " + dir.string());
-    trajectory << "tick";
-    for (const auto& actor : bb.model().actors)
-      for (const auto& dof : actor.dofs) trajectory << ',' << actor.name << '.' << dof.name;
-    trajectory << ",contributors\n";
+    trajectory << trajectory_header(trajectory_columns(bb.model()));
   }
 
   // One row per tick: the configuration at that tick and the agents whose contributions
@@ -349,18 +347,10 @@ struct Session::Impl {
   void write_row(std::uint64_t tick, const std::vector<std::size_t>& contributors) {
     if (!trajectory.is_open()) return;
     row.clear();
-    row += std::to_string(tick);
-    for (const auto& q : bb.configuration())
-      for (double v : q) {
-        // Shortest text that reads back to the same double: identical runs, identical bytes.
-        row += ',';
-        common::append_shortest(row, v);
-      }
+    ids.clear();
+    for (std::size_t i : contributors) ids.push_back(bb.agents()[i].id);
+    append_trajectory_row(row, tick, bb.configuration(), ids);
     trajectory << row;
-    trajectory << ',';
-    for (std::size_t i = 0; i < contributors.size(); ++i)
-      trajectory << (i ? ";" : "") << bb.agents()[contributors[i]].id;
-    trajectory << '\n';
     // Flush at least once a second so a killed server loses at most a second of rows.
     if (Clock::now() - last_flush > std::chrono::seconds(1)) {
       trajectory.flush();

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "dmu/common/number_text.hpp"
 #include "dmu/core/scenario.hpp"
+#include "dmu/core/trajectory_csv.hpp"
 
 namespace dmu::verify::test {
 
@@ -36,19 +36,8 @@ inline std::string read_text(const std::filesystem::path& file) {
 // Rows as configurations, ticks 0, 1, 2, ...
 inline void write_trajectory(const std::filesystem::path& dir, const Scenario& s,
                              const std::vector<Configuration>& rows) {
-  std::string text = "tick";
-  for (const auto& a : s.model.actors)
-    for (const auto& d : a.dofs) text += "," + a.name + "." + d.name;
-  text += ",contributors\n";
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    text += std::to_string(k);
-    for (const auto& q : rows[k])
-      for (double v : q) {
-        text += ',';
-        common::append_shortest(text, v);
-      }
-    text += ",\n";
-  }
+  std::string text = trajectory_header(trajectory_columns(s.model));
+  for (std::size_t k = 0; k < rows.size(); ++k) append_trajectory_row(text, k, rows[k], {});
   write_file(dir / "trajectory.csv", text);
 }
 
