@@ -27,7 +27,6 @@ add_library(dmu_core STATIC
   src/agents.cpp
   src/agent_runtime.cpp
   src/session.cpp
-  src/control_client.cpp
   src/inprocess_bus.cpp
   src/geometry.cpp
   src/collision.cpp

@@ -21,7 +21,3 @@ add_executable(dmu-operator operator_main.cpp)
 target_link_libraries(dmu-operator PRIVATE dmu::spnav dmu::core dmu::common dmu::dds CLI11::CLI11 dmu::warnings)
 install(TARGETS dmu-operator RUNTIME DESTINATION bin)
 
-# dmu-ctl: the control channel from a shell (agent table, pause/work, rates, targets, stop).
-add_executable(dmu-ctl ctl_main.cpp)
-target_link_libraries(dmu-ctl PRIVATE dmu::core dmu::common dmu::dds CLI11::CLI11 dmu::warnings)
-install(TARGETS dmu-ctl RUNTIME DESTINATION bin)

@@ -26,7 +26,7 @@ add_executable(dmu_unit_tests
   unit/test_journal.cpp
   unit/test_path_check.cpp
   unit/test_orientation.cpp)
-target_link_libraries(dmu_unit_tests PRIVATE dmu::core GTest::gtest_main dmu::warnings)
+target_link_libraries(dmu_unit_tests PRIVATE dmu::core dmu::control GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
 target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"

@@ -11,7 +11,7 @@ add_library(dmu::web_server ALIAS dmu_web_server)
 target_include_directories(dmu_web_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(dmu_web_server PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW
   BOOST_ASIO_NO_DEPRECATED)
-target_link_libraries(dmu_web_server PUBLIC dmu::viewer_model PRIVATE Boost::headers
+target_link_libraries(dmu_web_server PUBLIC dmu::viewer_model PRIVATE dmu::control Boost::headers
   Threads::Threads dmu::warnings)
 
 add_executable(dmu-viewer main.cpp)

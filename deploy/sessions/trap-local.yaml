@@ -1,7 +1,7 @@
 # The built-in trap check (README "Running sessions") on this machine: the blackboard and its
 # four agents, each a process of its own, restarted if it fails. The session ends with the
 # blackboard, and dmu-launch exits with its code (0: the target is visible).
-#   build/deploy/launcher/dmu-launch deploy/sessions/trap-local.yaml
+#   build/launcher/dmu-launch deploy/sessions/trap-local.yaml
 name: trap-local
 processes:
   - {name: blackboard, run: [dmu-blackboard, --builtin, trap-visibility]}

@@ -2,7 +2,7 @@
 # session in realtime at 20 ticks a second, held until Start is pressed in the page (as
 # deploy/run-scenario.sh --viewer does). The viewer stops with the blackboard; for a last look
 # at the end pose, make it stop_when: viewer and end the session with Ctrl-C.
-#   build/deploy/launcher/dmu-launch deploy/sessions/trap-viewer.yaml
+#   build/launcher/dmu-launch deploy/sessions/trap-viewer.yaml
 name: trap-viewer
 processes:
   - {name: viewer, run: [dmu-viewer, --port, 8080, --quiet],

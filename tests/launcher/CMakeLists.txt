@@ -1,4 +1,4 @@
-# dmu-launch (deploy/launcher/). Unit (label unit): the session file and its error messages, the
+# dmu-launch (launcher/). Unit (label unit): the session file and its error messages, the
 # commands it implies, the domain lease, the supervisor with fake processes and a fake clock.
 add_executable(dmu_launch_unit_tests test_session.cpp test_supervisor.cpp)
 target_link_libraries(dmu_launch_unit_tests PRIVATE dmu::launch GTest::gtest_main dmu::warnings)

@@ -265,7 +265,7 @@ struct Files {
   }
 };
 
-const Layout kLayout{"/build", "/build/deploy/launcher"};
+const Layout kLayout{"/build", "/build/launcher"};
 
 std::string plan_error(const Session& s, const Files& f, const Environment& env = {7, {}}) {
   try {
@@ -289,8 +289,8 @@ TEST(Plan, ProjectExecutablesComeFromTheBuildTreeOrBesideTheLauncher) {
   Files f;
   f.executables = {"/build/blackboard_server/dmu-blackboard",
                    "/build/agents/dmu-agent",
-                   "/build/deploy/launcher/dmu-agent",
-                   "/build/deploy/launcher/dmu-viewer",
+                   "/build/launcher/dmu-agent",
+                   "/build/launcher/dmu-viewer",
                    "/sessions/bin/tool",
                    "/opt/tool"};
   const auto c = plan_session(s, kLayout, {7, std::string("/p.xml")}, f.checks());
@@ -298,14 +298,14 @@ TEST(Plan, ProjectExecutablesComeFromTheBuildTreeOrBesideTheLauncher) {
   EXPECT_EQ(c[0].argv,
             (std::vector<std::string>{"/build/blackboard_server/dmu-blackboard", "--hold"}));
   EXPECT_EQ(c[1].argv[0], "/build/agents/dmu-agent");  // the build tree wins
-  EXPECT_EQ(c[2].argv[0], "/build/deploy/launcher/dmu-viewer");
+  EXPECT_EQ(c[2].argv[0], "/build/launcher/dmu-viewer");
   EXPECT_EQ(c[3].argv, (std::vector<std::string>{"sleep", "1"}));  // from PATH
   EXPECT_EQ(c[4].argv[0], "/sessions/bin/tool");  // against the session file's folder
   EXPECT_EQ(c[5].argv[0], "/opt/tool");
   for (const auto& cmd : c)
     EXPECT_EQ(cmd.env, (std::vector<std::pair<std::string, std::string>>{
                            {"DMU_DOMAIN", "7"}, {"DMU_DDS_PROFILE", "/p.xml"}}));
-  EXPECT_EQ(known_executables().at("dmu-launch"), "deploy/launcher");
+  EXPECT_EQ(known_executables().at("dmu-launch"), "launcher");
 }
 
 TEST(Plan, AWrappedHostGetsTheVariablesOnItsCommandLine) {
@@ -328,7 +328,7 @@ TEST(Plan, ProgramsThatAreNotThere) {
   Files none;
   EXPECT_EQ(plan_error(parse(kMinimal), none),
             "s.yaml:3:21: dmu-blackboard is not built: neither "
-            "/build/blackboard_server/dmu-blackboard nor /build/deploy/launcher/dmu-blackboard "
+            "/build/blackboard_server/dmu-blackboard nor /build/launcher/dmu-blackboard "
             "exists (cmake --build BUILD --target dmu-blackboard)");
   EXPECT_NE(plan_error(parse("name: s\nprocesses:\n  - {name: a, run: [dmu-agnet, x]}\n"
                              "stop_when: a\n"),

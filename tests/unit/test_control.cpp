@@ -19,7 +19,7 @@
 #include <thread>
 
 #include "agent_thread.hpp"
-#include "dmu/core/control_client.hpp"
+#include "dmu/control/control_client.hpp"
 #include "dmu/core/inprocess_bus.hpp"
 #include "dmu/core/session.hpp"
 

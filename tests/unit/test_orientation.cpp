@@ -16,8 +16,8 @@
 #include <thread>
 
 #include "agent_thread.hpp"
+#include "dmu/control/control_client.hpp"
 #include "dmu/core/blackboard.hpp"
-#include "dmu/core/control_client.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/inprocess_bus.hpp"
 #include "dmu/core/orientation.hpp"

@@ -8,7 +8,7 @@
 #include <iostream>
 #include <thread>
 
-#include "dmu/core/control_client.hpp"
+#include "dmu/control/control_client.hpp"
 
 namespace dmu::viewer {
 

@@ -1,4 +1,4 @@
-#include "dmu/core/control_client.hpp"
+#include "dmu/control/control_client.hpp"
 
 #include <algorithm>
 #include <atomic>

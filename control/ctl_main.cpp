@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "dmu/common/signals.hpp"
-#include "dmu/core/control_client.hpp"
+#include "dmu/control/control_client.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 

@@ -1,5 +1,5 @@
 #pragma once
-// A session file (dmu-launch SESSION.yaml, format in deploy/launcher/README.md): which
+// A session file (dmu-launch SESSION.yaml, format in launcher/README.md): which
 // processes, with which arguments, on which host, with which restart policy. Parsing and the
 // commands a session implies are pure logic; every error names file:line:col and what to fix.
 

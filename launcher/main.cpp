@@ -64,7 +64,7 @@ dmu::launch::Layout layout() {
 int main(int argc, char** argv) {
   CLI::App app{
       "dmu-launch: starts a whole session from one file (SESSION.yaml: which processes, their\n"
-      "arguments, on which host, each with a restart policy; deploy/launcher/README.md),\n"
+      "arguments, on which host, each with a restart policy; launcher/README.md),\n"
       "restarts what fails with backoff, shows the status of every process, cleans Fast DDS\n"
       "shared-memory leftovers of killed processes, and stops everything cleanly on Ctrl-C,\n"
       "SIGTERM or when the session's stop_when process exits.\n\n"

@@ -293,9 +293,9 @@ const std::map<std::string, std::string>& known_executables() {
   static const std::map<std::string, std::string> m = {{"dmu-blackboard", "blackboard_server"},
                                                        {"dmu-agent", "agents"},
                                                        {"dmu-operator", "operator_bridge"},
-                                                       {"dmu-ctl", "operator_bridge"},
+                                                       {"dmu-ctl", "control"},
                                                        {"dmu-viewer", "viewer"},
-                                                       {"dmu-launch", "deploy/launcher"},
+                                                       {"dmu-launch", "launcher"},
                                                        {"dmu-fake-spacenavd", "tests/operator"}};
   return m;
 }
