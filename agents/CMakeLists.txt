@@ -22,6 +22,6 @@ target_include_directories(dmu_agent_kinds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(dmu_agent_kinds PUBLIC dmu_core yaml-cpp Eigen3::Eigen PRIVATE dmu::warnings)
 
 add_executable(dmu-agent main.cpp)
-target_link_libraries(dmu-agent PRIVATE dmu::agent_kinds dmu::core dmu::dds CLI11::CLI11
-  dmu::warnings)
+target_link_libraries(dmu-agent PRIVATE dmu::agent_kinds dmu::core dmu::common dmu::dds
+  CLI11::CLI11 dmu::warnings)
 install(TARGETS dmu-agent)

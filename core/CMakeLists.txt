@@ -26,7 +26,6 @@ add_library(dmu_core STATIC
   src/scenario.cpp
   src/agent_runtime.cpp
   src/session.cpp
-  src/control_client.cpp
   src/inprocess_bus.cpp
   src/geometry.cpp
   src/collision.cpp
@@ -40,10 +39,11 @@ add_library(dmu_core STATIC
   src/ik.cpp
   src/operator.cpp
   src/operator_input.cpp
-  src/journal.cpp)
+  src/journal.cpp
+  src/trajectory_csv.cpp)
 add_library(dmu::core ALIAS dmu_core)
 target_include_directories(dmu_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The scenario parser checks agents' params through the kinds' registry (agents/), and the agent
 # runtime builds algorithms through it: a cycle until core is split (issue 15 item 1).
 target_link_libraries(dmu_core PUBLIC yaml-cpp Eigen3::Eigen fcl Threads::Threads dmu_agent_kinds
-  PRIVATE assimp::assimp urdfdom::urdfdom_model SQLite::SQLite3 dmu::warnings)
+  PRIVATE dmu::common assimp::assimp urdfdom::urdfdom_model SQLite::SQLite3 dmu::warnings)

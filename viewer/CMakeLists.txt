@@ -11,11 +11,11 @@ add_library(dmu::web_server ALIAS dmu_web_server)
 target_include_directories(dmu_web_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(dmu_web_server PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW
   BOOST_ASIO_NO_DEPRECATED)
-target_link_libraries(dmu_web_server PUBLIC dmu::viewer_model PRIVATE Boost::headers
+target_link_libraries(dmu_web_server PUBLIC dmu::viewer_model PRIVATE dmu::control Boost::headers
   Threads::Threads dmu::warnings)
 
 add_executable(dmu-viewer main.cpp)
-target_link_libraries(dmu-viewer PRIVATE dmu::web_server dmu::dds CLI11::CLI11 dmu::warnings)
+target_link_libraries(dmu-viewer PRIVATE dmu::web_server dmu::common dmu::dds CLI11::CLI11 dmu::warnings)
 install(TARGETS dmu-viewer RUNTIME DESTINATION bin)
 
 # The page: three.js and uPlot from the npm registry, pinned by package-lock.json, bundled by

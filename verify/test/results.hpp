@@ -4,13 +4,13 @@
 
 #include <unistd.h>
 
-#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
 #include "dmu/core/scenario.hpp"
+#include "dmu/core/trajectory_csv.hpp"
 
 namespace dmu::verify::test {
 
@@ -36,20 +36,8 @@ inline std::string read_text(const std::filesystem::path& file) {
 // Rows as configurations, ticks 0, 1, 2, ...
 inline void write_trajectory(const std::filesystem::path& dir, const Scenario& s,
                              const std::vector<Configuration>& rows) {
-  std::string text = "tick";
-  for (const auto& a : s.model.actors)
-    for (const auto& d : a.dofs) text += "," + a.name + "." + d.name;
-  text += ",contributors\n";
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    text += std::to_string(k);
-    for (const auto& q : rows[k])
-      for (double v : q) {
-        char buf[32];
-        text += ',';
-        text.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
-      }
-    text += ",\n";
-  }
+  std::string text = trajectory_header(trajectory_columns(s.model));
+  for (std::size_t k = 0; k < rows.size(); ++k) append_trajectory_row(text, k, rows[k], {});
   write_file(dir / "trajectory.csv", text);
 }
 
