@@ -1,7 +1,7 @@
 // The viewer's page in Debian's chromium (headless, software WebGL) against real processes:
 // dmu-blackboard (held for a start, realtime), its agents, dmu-viewer. What the page shows is
 // checked in its pixels; what it changes is checked on the blackboard (dmu-ctl, results).
-import { test, before, after } from 'node:test';
+import { test, before, after, afterEach } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -14,11 +14,17 @@ const REALTIME = realtime();
 const SCREENSHOTS = process.env.DMU_SCREENSHOT_DIR;  // set: the docs' screenshots go there
 
 let browser;
+// Each test's pages are closed after it: a page left open keeps drawing in software WebGL at
+// its full frame rate and takes the CPU from the tests after it (the last test's screenshots
+// took longer than its ticks with four such pages behind it).
+const openPages = [];
 before(async () => { browser = await launchBrowser(); });
+afterEach(async () => { for (const page of openPages.splice(0)) await page.close(); });
 after(async () => { await browser?.close(); });
 
 async function openPage(session) {
   const page = await browser.newPage({ viewport: { width: 1400, height: 860 } });
+  openPages.push(page);
   const problems = [];
   page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
   page.on('console', (m) => { if (m.type() === 'error') problems.push(`console: ${m.text()}`); });
