@@ -19,31 +19,29 @@ namespace dmu {
 
 namespace {
 
-using agent_params::check_schema;
+using agent_params::actor_index;
+using agent_params::checked_params;
 using agent_params::find_viewer;
 using agent_params::named_target;
 using agent_params::param_number;
-using agent_params::parse_params;
 using agent_params::target_position;
 using agent_params::Viewer;
 
 std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
                                                 const AgentSpec& spec) {
-  const YAML::Node params = parse_params(spec);
-  check_schema(spec, params);
+  const YAML::Node params = checked_params(spec);
   AttractionParams p;
-  const auto ai = d.model.actor_index(spec.actor);
-  if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
-  p.actor = *ai;
+  const std::size_t ai = actor_index(d, spec);
+  p.actor = ai;
   p.actor_name = spec.actor;
-  const Actor& actor = d.model.actors[*ai];
+  const Actor& actor = d.model.actors[ai];
   std::string target_name;
   if (params["follow"]) {
     if (params["target"] || params["via"])
       throw AgentConfigError("agent '" + spec.id + "': follow replaces target and via");
     const auto name = params["follow"].as<std::string>();
     const auto fi = d.model.actor_index(name);
-    if (!fi || *fi == *ai)
+    if (!fi || *fi == ai)
       throw AgentConfigError("agent '" + spec.id + "': follow names no other actor ('" + name +
                              "')");
     p.follow_actor = *fi;

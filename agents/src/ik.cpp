@@ -19,25 +19,23 @@ namespace dmu {
 
 namespace {
 
-using agent_params::check_schema;
+using agent_params::actor_index;
+using agent_params::checked_params;
 using agent_params::find_viewer;
 using agent_params::named_target;
 using agent_params::param_number;
-using agent_params::parse_params;
 using agent_params::target_position;
 using agent_params::Viewer;
 
 std::unique_ptr<AgentAlgorithm> make_ik(const SessionDescription& d, const AgentSpec& spec) {
-  const YAML::Node params = parse_params(spec);
-  check_schema(spec, params);
-  const auto ai = d.model.actor_index(spec.actor);
-  if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
-  const Actor& actor = d.model.actors[*ai];
+  const YAML::Node params = checked_params(spec);
+  const std::size_t ai = actor_index(d, spec);
+  const Actor& actor = d.model.actors[ai];
   if (!actor.kinematics)
     throw AgentConfigError("agent '" + spec.id + "' (ik): actor '" + actor.name +
                            "' has no kinematic model (give it a urdf)");
   IkAgentParams p;
-  p.actor = *ai;
+  p.actor = ai;
   const std::string link = params["link"] ? params["link"].as<std::string>() : "tool";
   const auto li = actor.kinematics->link_index(link);
   if (!li)
@@ -66,7 +64,7 @@ std::unique_ptr<AgentAlgorithm> make_ik(const SessionDescription& d, const Agent
       throw AgentConfigError("agent '" + spec.id + "': give target or on, not both");
     const auto name = params["on"].as<std::string>();
     const auto oi = d.model.actor_index(name);
-    if (!oi || *oi == *ai)
+    if (!oi || *oi == ai)
       throw AgentConfigError("agent '" + spec.id + "': on names no other actor ('" + name + "')");
     p.on_actor = *oi;
     if (params["on_point"]) p.on_point = vector3("on_point");

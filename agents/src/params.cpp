@@ -53,10 +53,21 @@ Eigen::Vector3d target_position(const SessionDescription& d, const AgentSpec& sp
   return Eigen::Vector3d(t.x, t.y, t.z);
 }
 
-Viewer find_viewer(const SessionDescription& d, const AgentSpec& spec, const YAML::Node& params) {
+YAML::Node checked_params(const AgentSpec& spec) {
+  YAML::Node params = parse_params(spec);
+  check_schema(spec, params);
+  return params;
+}
+
+std::size_t actor_index(const SessionDescription& d, const AgentSpec& spec) {
   const auto ai = d.model.actor_index(spec.actor);
   if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
-  const Actor& actor = d.model.actors[*ai];
+  return *ai;
+}
+
+Viewer find_viewer(const SessionDescription& d, const AgentSpec& spec, const YAML::Node& params) {
+  const std::size_t ai = actor_index(d, spec);
+  const Actor& actor = d.model.actors[ai];
   if (!actor.kinematics)
     throw AgentConfigError("agent '" + spec.id + "' (" + spec.kind + "): actor '" + actor.name +
                            "' has no kinematic model (give it a urdf)");
@@ -65,7 +76,7 @@ Viewer find_viewer(const SessionDescription& d, const AgentSpec& spec, const YAM
   if (!link)
     throw AgentConfigError("agent '" + spec.id + "': actor '" + actor.name + "' has no link '" +
                            eye + "'");
-  return Viewer{*ai, *link, target_position(d, spec, params)};
+  return Viewer{ai, *link, target_position(d, spec, params)};
 }
 
 }  // namespace dmu::agent_params

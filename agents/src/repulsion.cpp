@@ -19,20 +19,18 @@ namespace dmu {
 
 namespace {
 
-using agent_params::check_schema;
+using agent_params::actor_index;
+using agent_params::checked_params;
 using agent_params::find_viewer;
 using agent_params::named_target;
 using agent_params::param_number;
-using agent_params::parse_params;
 using agent_params::target_position;
 using agent_params::Viewer;
 
 std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, const AgentSpec& spec) {
-  const YAML::Node params = parse_params(spec);
-  check_schema(spec, params);
-  const auto ai = d.model.actor_index(spec.actor);
-  if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
-  const Actor& actor = d.model.actors[*ai];
+  const YAML::Node params = checked_params(spec);
+  const std::size_t ai = actor_index(d, spec);
+  const Actor& actor = d.model.actors[ai];
   RepulsionParams rp;
   if (params["mode"]) {
     const auto mode = params["mode"].as<std::string>();
@@ -77,7 +75,7 @@ std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, cons
     dofs.push_back(*di);
     steps.push_back(actor.dofs[*di].kind == DofKind::Translational ? step_t : step_r);
   }
-  auto agent = std::make_unique<RepulsionAgent>(d, *ai, std::move(dofs), std::move(steps), rp);
+  auto agent = std::make_unique<RepulsionAgent>(d, ai, std::move(dofs), std::move(steps), rp);
   if (!agent->collision().has_geometry())
     throw AgentConfigError("agent '" + spec.id + "' (repulsion): actor '" + actor.name +
                            "' has no geometry to keep out of collision");

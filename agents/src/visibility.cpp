@@ -22,17 +22,15 @@ namespace {
 // The default difference step on rotational DOFs, degrees.
 constexpr double kStepRotationDegrees = 3.0;
 
-using agent_params::check_schema;
+using agent_params::checked_params;
 using agent_params::find_viewer;
 using agent_params::named_target;
 using agent_params::param_number;
-using agent_params::parse_params;
 using agent_params::target_position;
 using agent_params::Viewer;
 
 VisibilityParams read_visibility(const SessionDescription& d, const AgentSpec& spec) {
-  const YAML::Node params = parse_params(spec);
-  check_schema(spec, params);
+  const YAML::Node params = checked_params(spec);
   const Viewer v = find_viewer(d, spec, params);
   const Actor& actor = d.model.actors[v.actor];
   VisibilityParams p;

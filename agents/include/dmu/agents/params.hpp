@@ -25,6 +25,11 @@ double param_number(const AgentSpec& spec, const YAML::Node& n, const std::strin
 // their line already; a description built without it (tests, a hand-made one) meets it here.
 void check_schema(const AgentSpec& spec, const YAML::Node& params);
 
+// parse_params then check_schema: what every factory starts with.
+YAML::Node checked_params(const AgentSpec& spec);
+// The index of the agent's actor (spec.actor) in the scene.
+std::size_t actor_index(const SessionDescription& d, const AgentSpec& spec);
+
 // The target params.target names, or the goal's target when the params name none.
 const Target& named_target(const SessionDescription& d, const AgentSpec& spec,
                            const YAML::Node& params);
