@@ -1,5 +1,5 @@
-# dmu::common: number text and signal handling, the lowest library (README.md).
-add_library(dmu_common STATIC src/number_text.cpp src/signals.cpp)
+# dmu::common: number text, HTML text and signal handling, the lowest library (README.md).
+add_library(dmu_common STATIC src/number_text.cpp src/signals.cpp src/html_text.cpp)
 add_library(dmu::common ALIAS dmu_common)
 target_include_directories(dmu_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dmu_common PRIVATE dmu::warnings)

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "dmu/common/html_text.hpp"
 #include "dmu/common/number_text.hpp"
 #include "dmu/core/kinematics.hpp"
 
@@ -51,32 +52,7 @@ std::string metres_text(double metres) {
   return with_unit(metres, 3, " m");
 }
 
-std::string html_escape(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
+using common::html_escape;
 
 // --- JSON -------------------------------------------------------------------------------
 

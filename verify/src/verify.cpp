@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "dmu/common/html_text.hpp"
 #include "dmu/common/number_text.hpp"
 #include "dmu/core/journal.hpp"
 #include "path.hpp"
@@ -657,26 +658,11 @@ std::string summary_text(const Verification& v) {
 
 namespace {
 
-std::string html_escape(const std::string& s) {
+using common::html_escape;
+// Names escaped one by one, joined by a separator that is HTML already (an entity).
+std::string escaped_join(const std::vector<std::string>& names, const char* separator) {
   std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
+  for (const auto& n : names) out += (out.empty() ? "" : separator) + html_escape(n);
   return out;
 }
 
@@ -712,7 +698,7 @@ void annotate_report(const fs::path& dir, const Verification& v) {
     if (!p.collision_free)
       s += "collided on the way: " + std::to_string(p.colliding_ticks) + " ticks from tick " +
            std::to_string(*p.first_tick) + " to " + std::to_string(*p.last_tick) + ", deepest " +
-           fixed(p.deepest_mm, 1) + " mm, " + html_escape(join(p.bodies, " &times; "));
+           fixed(p.deepest_mm, 1) + " mm, " + escaped_join(p.bodies, " &times; ");
     else if (p.contact_ticks > 0)
       s += "collision-free, with contacts within " + fixed(v.contact_tolerance * 1000, 2) +
            " mm at " + std::to_string(p.contact_ticks) + " ticks";
@@ -721,7 +707,7 @@ void annotate_report(const fs::path& dir, const Verification& v) {
     if (p.min_clearance)
       s += "; minimum clearance " + fixed(*p.min_clearance * 1000, 2) + " mm at tick " +
            std::to_string(p.min_clearance_tick) + " (" +
-           html_escape(join(p.min_clearance_bodies, " / ")) + ")";
+           escaped_join(p.min_clearance_bodies, " / ") + ")";
     if (!p.note.empty()) s += "; " + html_escape(p.note);
     s += ". Details: verification.json.</p></section>\n";
     s += kEnd;

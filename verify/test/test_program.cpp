@@ -66,6 +66,9 @@ TEST(VerifyProgram, AClaimedCollisionFreePathThatCollidesIsExitOne) {
   EXPECT_NE(html.find("NOT verified"), std::string::npos) << html;
   EXPECT_NE(html.find("#c62828"), std::string::npos);
   EXPECT_NE(html.find("<h2>Verdict</h2>"), std::string::npos);
+  // The colliding bodies joined by a times sign, the names escaped and the sign not.
+  EXPECT_NE(html.find(" &times; "), std::string::npos) << html;
+  EXPECT_EQ(html.find("&amp;times;"), std::string::npos) << html;
   const auto report = nlohmann::json::parse(read_text(dir / "report.json"));
   EXPECT_EQ(report["verification"]["verified"], false);
   EXPECT_EQ(report["scenario"], "plate");
