@@ -36,24 +36,43 @@ find_package(assimp REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(Boost 1.74 REQUIRED CONFIG)    # Beast and Asio for the viewer, header-only
 find_package(nlohmann_json 3.10 REQUIRED)  # the viewer's messages
-find_package(SQLite3 REQUIRED)             # the session journal (core/journal.cpp)
+find_package(SQLite3 REQUIRED)             # the session journal (session/src/journal.cpp)
 
+include(DmuLibrary)
+
+if(DMU_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
+endif()
+
+# The libraries, lowest first: each may use only those above it in this list
+# (docs/architecture.md, the library map; tests/architecture checks it).
 add_subdirectory(common)
+add_subdirectory(geometry)
+add_subdirectory(model)
+add_subdirectory(protocol)
+add_subdirectory(blackboard)
+add_subdirectory(agents)
+add_subdirectory(tasks)
+add_subdirectory(scenario)
+add_subdirectory(session)
+add_subdirectory(report)
+# The DDS adapter, the control client and the programs around them.
 add_subdirectory(idl)
-add_subdirectory(core)
 add_subdirectory(verify)
 add_subdirectory(dds)
 add_subdirectory(blackboard_server)
-add_subdirectory(agents)
 add_subdirectory(operator_bridge)
 add_subdirectory(control)
 add_subdirectory(viewer)
 add_subdirectory(launcher)
 
 if(DMU_BUILD_TESTS)
-  enable_testing()
-  find_package(GTest REQUIRED)
   add_subdirectory(common/test)
+  add_subdirectory(control/test)
+  add_subdirectory(dds/test)
   add_subdirectory(tests)
   add_subdirectory(verify/test)
 endif()

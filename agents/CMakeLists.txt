@@ -1,8 +1,9 @@
-# The agent kinds, one file pair each, and their registry (kinds.cpp lists them). The agent
-# runtime and the scenario parser still live in core/ and call into the registry, so core and
-# this library depend on each other until core is split (issue 15 item 1); CMake links cyclic
-# static libraries by repeating them.
-add_library(dmu_agent_kinds STATIC
+# dmu::agents: the agent algorithms' interface, the loop every agent process shares, the kinds'
+# registry and one file pair per kind, the operator agent and its input (README.md).
+dmu_library(agents SOURCES
+  src/agent_runtime.cpp
+  src/operator.cpp
+  src/operator_input.cpp
   src/registry.cpp
   src/params.cpp
   src/kinds.cpp
@@ -12,16 +13,17 @@ add_library(dmu_agent_kinds STATIC
   src/ik.cpp
   src/operator_kind.cpp
   src/repulsion.cpp
-  src/visibility.cpp)
-add_library(dmu::agent_kinds ALIAS dmu_agent_kinds)
+  src/visibility.cpp
+  PUBLIC dmu::protocol dmu::model dmu::geometry yaml-cpp Eigen3::Eigen PRIVATE dmu::common)
 # The schemas are designated initialisers that leave the other fields at their defaults; GCC
 # before 13 warns about the fields left out (GCC bug 96868), which is the point here.
-target_compile_options(dmu_agent_kinds PRIVATE
+target_compile_options(dmu_agents PRIVATE
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-missing-field-initializers>)
-target_include_directories(dmu_agent_kinds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dmu_agent_kinds PUBLIC dmu_core yaml-cpp Eigen3::Eigen PRIVATE dmu::warnings)
 
 add_executable(dmu-agent main.cpp)
-target_link_libraries(dmu-agent PRIVATE dmu::agent_kinds dmu::core dmu::common dmu::dds
-  CLI11::CLI11 dmu::warnings)
+target_link_libraries(dmu-agent PRIVATE dmu::agents dmu::common dmu::dds CLI11::CLI11
+  dmu::warnings)
 install(TARGETS dmu-agent)
+if(DMU_BUILD_TESTS)
+  add_subdirectory(test)
+endif()

@@ -7,9 +7,9 @@
 #include <iostream>
 #include <string_view>
 
+#include "dmu/agents/agent_runtime.hpp"
 #include "dmu/agents/registry.hpp"
 #include "dmu/common/signals.hpp"
-#include "dmu/core/agent_runtime.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 

@@ -1,13 +1,13 @@
 # Benchmarks. Built when DMU_BUILD_BENCH is ON (the default); run them with bench/run.
 
 # Bare Fast DDS ping-pong in the blackboard's lockstep shape: the reference the blackboard's
-# ticks/s are compared with. Depends on Fast DDS only (its own IDL), not on dmu::core/dmu::dds.
+# ticks/s are compared with. Depends on Fast DDS only (its own IDL), not on the project's libraries or dmu::dds.
 dmu_idl_library(dmu_bench_pingpong dmu::bench_pingpong IDL baseline/pingpong.idl)
 add_executable(dmu-bench-baseline baseline/main.cpp)
 target_link_libraries(dmu-bench-baseline PRIVATE dmu::bench_pingpong dmu::common Threads::Threads dmu::warnings)
 
 # The collision criterion against FCL's own all-contacts query, and its 3-DOF gradient against
 # a naive loop of 7 criteria (bench/collision). A small harness of its own (medians of
-# interleaved rounds); depends on dmu::core (and through it FCL and Eigen).
+# interleaved rounds); depends on dmu::model (and through it FCL and Eigen).
 add_executable(dmu-bench-collision collision/main.cpp)
-target_link_libraries(dmu-bench-collision PRIVATE dmu::core dmu::warnings)
+target_link_libraries(dmu-bench-collision PRIVATE dmu::model dmu::warnings)

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "dmu/common/number_text.hpp"
-#include "dmu/core/journal.hpp"
+#include "dmu/session/journal.hpp"
 
 namespace {
 

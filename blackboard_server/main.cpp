@@ -13,12 +13,14 @@
 
 #include "dmu/agents/registry.hpp"
 #include "dmu/common/signals.hpp"
-#include "dmu/core/journal.hpp"
-#include "dmu/core/ompl_import.hpp"
-#include "dmu/core/scenario.hpp"
-#include "dmu/core/session.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
+#include "dmu/report/report.hpp"
+#include "dmu/report/summary.hpp"
+#include "dmu/scenario/ompl_import.hpp"
+#include "dmu/scenario/scenario.hpp"
+#include "dmu/session/journal.hpp"
+#include "dmu/session/session.hpp"
 #include "dmu/verify/verify.hpp"
 
 namespace {
@@ -214,6 +216,7 @@ int main(int argc, char** argv) {
     so.log = quiet ? nullptr : &std::cout;
     so.progress_interval = progress;
     so.hold_for_start = hold;
+    so.write_report = dmu::write_task_report;
     if (!no_journal) {
       so.journal = resume.empty() ? std::filesystem::path(results) / "journal.db"
                                   : std::filesystem::path(resume);

@@ -14,10 +14,10 @@ add_library(dmu::spnav ALIAS dmu_spnav)
 target_include_directories(dmu_spnav PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # PUBLIC: users may call libspnav directly on the connection a device holds (tests do).
 target_include_directories(dmu_spnav SYSTEM PUBLIC ${SPNAV_INCLUDE_DIR})
-target_link_libraries(dmu_spnav PUBLIC dmu::core ${SPNAV_LIBRARY} PRIVATE dmu::warnings)
+target_link_libraries(dmu_spnav PUBLIC dmu::agents ${SPNAV_LIBRARY} PRIVATE dmu::warnings)
 
 # dmu-operator: the operator agent process (SpaceMouse, keyboard, replay).
 add_executable(dmu-operator operator_main.cpp)
-target_link_libraries(dmu-operator PRIVATE dmu::spnav dmu::core dmu::common dmu::dds CLI11::CLI11 dmu::warnings)
+target_link_libraries(dmu-operator PRIVATE dmu::spnav dmu::agents dmu::common dmu::dds CLI11::CLI11 dmu::warnings)
 install(TARGETS dmu-operator RUNTIME DESTINATION bin)
 

@@ -15,9 +15,9 @@
 #include <iostream>
 #include <thread>
 
+#include "dmu/agents/agent_runtime.hpp"
+#include "dmu/agents/operator.hpp"
 #include "dmu/common/signals.hpp"
-#include "dmu/core/agent_runtime.hpp"
-#include "dmu/core/operator.hpp"
 #include "dmu/dds/cli.hpp"
 #include "dmu/dds/dds_bus.hpp"
 #include "spnav_device.hpp"

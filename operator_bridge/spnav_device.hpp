@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "dmu/core/operator_input.hpp"
+#include "dmu/agents/operator_input.hpp"
 
 namespace dmu {
 

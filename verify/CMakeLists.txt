@@ -3,8 +3,8 @@ add_library(dmu_verify STATIC src/frames.cpp src/raycast.cpp src/scene.cpp src/p
   src/view.cpp src/verify.cpp)
 add_library(dmu::verify ALIAS dmu_verify)
 target_include_directories(dmu_verify PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# dmu::core for its scenario parser and journal reader only.
-target_link_libraries(dmu_verify PUBLIC dmu::core nlohmann_json::nlohmann_json Eigen3::Eigen
+# dmu::session for the scenario parser and the journal reader only.
+target_link_libraries(dmu_verify PUBLIC dmu::session dmu::scenario nlohmann_json::nlohmann_json Eigen3::Eigen
   PRIVATE dmu::common fcl yaml-cpp urdfdom::urdfdom_model dmu::warnings)
 
 add_executable(dmu-verify src/main.cpp)

@@ -2,7 +2,7 @@
 add_library(dmu_viewer_model STATIC src/viewer_model.cpp)
 add_library(dmu::viewer_model ALIAS dmu_viewer_model)
 target_include_directories(dmu_viewer_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dmu_viewer_model PUBLIC dmu::core nlohmann_json::nlohmann_json
+target_link_libraries(dmu_viewer_model PUBLIC dmu::agents dmu::protocol nlohmann_json::nlohmann_json
   PRIVATE dmu::warnings)
 
 # HTTP + WebSocket (Boost.Beast), one translation unit: Beast is slow to compile.

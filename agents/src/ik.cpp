@@ -10,10 +10,10 @@
 
 #include "dmu/agents/params.hpp"
 #include "dmu/agents/registry.hpp"
-#include "dmu/core/geometry.hpp"
-#include "dmu/core/kinematics.hpp"
-#include "dmu/core/orientation.hpp"
-#include "dmu/core/visibility.hpp"
+#include "dmu/geometry/geometry.hpp"
+#include "dmu/geometry/view_cone.hpp"
+#include "dmu/model/kinematics.hpp"
+#include "dmu/model/orientation.hpp"
 
 namespace dmu {
 

@@ -2,8 +2,8 @@
 // other kind's. Its algorithm needs an input device and runs in dmu-operator
 // (operator_bridge/), built from operator_params() (core/operator.hpp).
 
+#include "dmu/agents/operator.hpp"
 #include "dmu/agents/registry.hpp"
-#include "dmu/core/operator.hpp"
 
 namespace dmu {
 

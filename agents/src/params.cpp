@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "dmu/agents/registry.hpp"
-#include "dmu/core/kinematics.hpp"
-#include "dmu/core/messages.hpp"
+#include "dmu/model/kinematics.hpp"
+#include "dmu/protocol/messages.hpp"
 
 namespace dmu::agent_params {
 

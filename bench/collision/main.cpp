@@ -47,10 +47,10 @@
 #include <utility>
 #include <vector>
 
-#include "dmu/core/collision.hpp"
-#include "dmu/core/geometry.hpp"
-#include "dmu/core/model.hpp"
-#include "dmu/core/scene_collision.hpp"
+#include "dmu/geometry/collision.hpp"
+#include "dmu/geometry/geometry.hpp"
+#include "dmu/model/model.hpp"
+#include "dmu/model/scene_collision.hpp"
 
 namespace {
 
@@ -70,7 +70,7 @@ double cpu_seconds() {
 
 // ------------------------------------------------------------------------------ geometry
 
-constexpr double kSide = 2.0;         // terrain: [-1, 1]^2
+constexpr double kSide = 2.0;  // terrain: [-1, 1]^2
 constexpr double kBoxW = 0.8, kBoxH = 0.3;
 
 double terrain_height(double x, double y) {
@@ -105,7 +105,9 @@ dmu::Mesh make_tessellated_box(const V3& size, int m) {
   dmu::Mesh mesh;
   const V3 h = 0.5 * size;
   // Each face: its centre, and two in-plane axes u, v with u x v pointing outwards.
-  struct Face { V3 c, u, v; };
+  struct Face {
+    V3 c, u, v;
+  };
   const Face faces[6] = {
       {V3(0, 0, h.z()), V3(h.x(), 0, 0), V3(0, h.y(), 0)},
       {V3(0, 0, -h.z()), V3(0, h.y(), 0), V3(h.x(), 0, 0)},
@@ -119,7 +121,9 @@ dmu::Mesh make_tessellated_box(const V3& size, int m) {
     for (int j = 0; j <= m; ++j)
       for (int i = 0; i <= m; ++i)
         mesh.vertices.push_back(f.c + (2.0 * i / m - 1.0) * f.u + (2.0 * j / m - 1.0) * f.v);
-    const auto at = [&](int i, int j) { return base + static_cast<std::uint32_t>(j * (m + 1) + i); };
+    const auto at = [&](int i, int j) {
+      return base + static_cast<std::uint32_t>(j * (m + 1) + i);
+    };
     for (int j = 0; j < m; ++j)
       for (int i = 0; i < m; ++i) {
         mesh.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
@@ -129,8 +133,14 @@ dmu::Mesh make_tessellated_box(const V3& size, int m) {
   return mesh;
 }
 
-struct EnvSpec { std::string label; int n; };
-struct MobileSpec { std::string label; int m; };
+struct EnvSpec {
+  std::string label;
+  int n;
+};
+struct MobileSpec {
+  std::string label;
+  int m;
+};
 const std::vector<EnvSpec> kEnvs = {{"10k", 71}, {"100k", 224}, {"1M", 707}};
 const std::vector<MobileSpec> kMobiles = {{"1k", 9}, {"20k", 41}};
 
@@ -184,7 +194,10 @@ std::pair<double, std::size_t> search_height(const dmu::CollisionModel& mobile,
     const std::size_t c = count(z);
     const auto dist = [&](std::size_t x) { return x > target ? x - target : target - x; };
     if (dist(c) < dist(c_best)) c_best = c, z_best = z;
-    if (c >= target) below = z; else above = z;
+    if (c >= target)
+      below = z;
+    else
+      above = z;
     if (dist(c_best) * 100 <= target) break;  // within 1 %
   }
   return {z_best, c_best};
@@ -264,7 +277,9 @@ int run_rounds(std::vector<Variant>& vs, const Options& o) {
 
 // ------------------------------------------------------------------------------ memory
 
-struct Rss { long rss_kb = -1, hwm_kb = -1; };
+struct Rss {
+  long rss_kb = -1, hwm_kb = -1;
+};
 
 Rss read_rss() {
   Rss r;
@@ -388,7 +403,10 @@ std::string thousands(std::size_t n) {
 
 // Three significant digits (four from 1000 on).
 std::string ms(double v) {
-  return v < 1 ? fmt("%.3f", v) : v < 10 ? fmt("%.2f", v) : v < 100 ? fmt("%.1f", v) : fmt("%.0f", v);
+  return v < 1     ? fmt("%.3f", v)
+         : v < 10  ? fmt("%.2f", v)
+         : v < 100 ? fmt("%.1f", v)
+                   : fmt("%.0f", v);
 }
 
 volatile double g_sink = 0;  // keeps the results alive
@@ -480,8 +498,8 @@ Row bench_pair(const EnvSpec& es, const dmu::CollisionModel& env, double env_bui
                   dmu::collision_length(mobile, poses[2 + 2 * k], env, id).length) /
                  (2 * steps[k]);
     for (std::size_t k = 0; k < dofs.size(); ++k)
-      row.grad_diff = std::max(row.grad_diff, std::abs(g.gradient[k] - naive[k]) /
-                                                  std::max(std::abs(naive[k]), 1e-300));
+      row.grad_diff = std::max(
+          row.grad_diff, std::abs(g.gradient[k] - naive[k]) / std::max(std::abs(naive[k]), 1e-300));
     if (g.crossing_pairs != ref.crossing_pairs || g.evaluations != 7)
       std::cerr << "dmu-bench-collision: warning: the gradient saw " << g.crossing_pairs
                 << " crossing pairs in " << g.evaluations << " evaluations\n";
@@ -489,31 +507,43 @@ Row bench_pair(const EnvSpec& es, const dmu::CollisionModel& env, double env_bui
 
   std::vector<dmu::TrianglePair> scratch;
   std::vector<Variant> vs = {
-      {"criterion", [&] { g_sink = g_sink + dmu::collision_length(mobile, pose, env, id).length; }, {}},
+      {"criterion",
+       [&] { g_sink = g_sink + dmu::collision_length(mobile, pose, env, id).length; },
+       {}},
       {"gradient", [&] { g_sink = g_sink + ac.gradient(q, dofs, steps, ws).gradient[0]; }, {}},
-      {"naive", [&] {
+      {"naive",
+       [&] {
          double s = 0;
          for (const auto& p : poses) s += dmu::collision_length(mobile, p, env, id).length;
          g_sink = g_sink + s;
-       }, {}},
-      {"fcl", [&] {
+       },
+       {}},
+      {"fcl",
+       [&] {
          fcl::CollisionResultd res;
          fcl::collide(&fcl_mobile, &fcl_env, request, res);
          g_sink = g_sink + static_cast<double>(res.numContacts());
-       }, {}},
-      {"traversal0", [&] {
+       },
+       {}},
+      {"traversal0",
+       [&] {
          dmu::find_candidate_pairs(mobile, pose, env, id, 0.0, scratch);
          g_sink = g_sink + static_cast<double>(scratch.size());
-       }, {}},
-      {"traversal_margin", [&] {
+       },
+       {}},
+      {"traversal_margin",
+       [&] {
          dmu::find_candidate_pairs(mobile, pose, env, id, margin, scratch);
          g_sink = g_sink + static_cast<double>(scratch.size());
-       }, {}},
-      {"eval7", [&] {
+       },
+       {}},
+      {"eval7",
+       [&] {
          double s = 0;
          for (const auto& p : poses) s += dmu::evaluate_pairs(mobile, p, env, id, pairsm).length;
          g_sink = g_sink + s;
-       }, {}},
+       },
+       {}},
   };
   const double cpu0 = cpu_seconds();
   const auto wall0 = Clock::now();
@@ -540,21 +570,22 @@ Row bench_pair(const EnvSpec& es, const dmu::CollisionModel& env, double env_bui
 void write_tsv(const std::string& file, const std::vector<Row>& rows) {
   std::ofstream out(file);
   out << "env\tmobile\tenv_triangles\tmobile_triangles\tenv_build_ms\tdepth\tcrossing_pairs\t"
-         "touching_pairs\tfcl_contacts\tcandidates_margin0\tcandidates_margin\tcandidates_gradient\t"
+         "touching_pairs\tfcl_contacts\tcandidates_margin0\tcandidates_margin\tcandidates_"
+         "gradient\t"
          "margin\tlength\t"
          "rounds\tcriterion_ms\tgradient_ms\tnaive_ms\tfcl_ms\ttraversal0_ms\ttraversal_margin_ms\t"
-         "eval7_ms\tcriterion_p90_ms\tgradient_p90_ms\tnaive_p90_ms\tfcl_p90_ms\tgradient_vs_naive\t"
+         "eval7_ms\tcriterion_p90_ms\tgradient_p90_ms\tnaive_p90_ms\tfcl_p90_ms\tgradient_vs_"
+         "naive\t"
          "cpu_share\n";
   out.precision(6);
   for (const auto& r : rows)
     out << r.env << '\t' << r.mobile << '\t' << r.env_triangles << '\t' << r.mobile_triangles
         << '\t' << r.env_build_ms << '\t' << r.depth << '\t' << r.crossing << '\t' << r.touching
         << '\t' << r.fcl_contacts << '\t' << r.candidates0 << '\t' << r.candidates_margin << '\t'
-        << r.candidates_gradient << '\t'
-        << r.margin << '\t' << r.length << '\t' << r.rounds << '\t' << r.crit << '\t' << r.grad
-        << '\t' << r.naive << '\t' << r.fcl << '\t' << r.trav0 << '\t' << r.travm << '\t'
-        << r.eval7 << '\t' << r.crit_p90 << '\t' << r.grad_p90 << '\t' << r.naive_p90 << '\t'
-        << r.fcl_p90 << '\t' << r.grad_diff << '\t' << r.cpu_share << '\n';
+        << r.candidates_gradient << '\t' << r.margin << '\t' << r.length << '\t' << r.rounds << '\t'
+        << r.crit << '\t' << r.grad << '\t' << r.naive << '\t' << r.fcl << '\t' << r.trav0 << '\t'
+        << r.travm << '\t' << r.eval7 << '\t' << r.crit_p90 << '\t' << r.grad_p90 << '\t'
+        << r.naive_p90 << '\t' << r.fcl_p90 << '\t' << r.grad_diff << '\t' << r.cpu_share << '\n';
 }
 
 constexpr double kGradientTargetMs = 5.0;
@@ -575,8 +606,8 @@ void write_markdown(std::ostream& out, const std::vector<Row>& rows) {
         << (cr > kCriterionTargetRatio ? "**" : "") << fmt("%.2f", cr)
         << (cr > kCriterionTargetRatio ? "**" : "") << " | "
         << (big && r.grad >= kGradientTargetMs ? "**" : "") << ms(r.grad)
-        << (big && r.grad >= kGradientTargetMs ? "**" : "") << " ms | " << ms(r.naive)
-        << " ms | " << fmt("%.2f", gr) << " |\n";
+        << (big && r.grad >= kGradientTargetMs ? "**" : "") << " ms | " << ms(r.naive) << " ms | "
+        << fmt("%.2f", gr) << " |\n";
   }
   out << "\nWhere the time goes (medians of the same rounds): the traversal of the two hierarchies "
          "alone, with margin 0 (as in one criterion) and with the margin of the gradient's steps "
@@ -621,7 +652,9 @@ void write_targets(std::ostream& out, const std::vector<Row>& rows) {
   }
   out << "- One criterion evaluation within " << kCriterionTargetRatio
       << "× of FCL's all-contacts query: **"
-      << (over.empty() ? "met" : over.size() == rows.size() ? "missed" : "partly met")
+      << (over.empty()                 ? "met"
+          : over.size() == rows.size() ? "missed"
+                                       : "partly met")
       << "** (largest ratio " << fmt("%.2f", worst) << ")";
   if (!over.empty()) {
     out << "; over it: ";
@@ -632,10 +665,11 @@ void write_targets(std::ostream& out, const std::vector<Row>& rows) {
 
 int usage(const char* why) {
   if (why) std::cerr << "dmu-bench-collision: " << why << "\n";
-  std::cerr << "usage: dmu-bench-collision [--markdown FILE] [--targets FILE] [--tsv FILE] [--budget S] "
-               "[--min-reps N] [--max-reps N] [--builds N] [--target-pairs N] [--envs 10k,100k,1M] "
-               "[--mobiles 1k,20k] [--quick]\n"
-               "       dmu-bench-collision --memory\n";
+  std::cerr
+      << "usage: dmu-bench-collision [--markdown FILE] [--targets FILE] [--tsv FILE] [--budget S] "
+         "[--min-reps N] [--max-reps N] [--builds N] [--target-pairs N] [--envs 10k,100k,1M] "
+         "[--mobiles 1k,20k] [--quick]\n"
+         "       dmu-bench-collision --memory\n";
   return why ? 1 : 0;
 }
 
@@ -650,20 +684,34 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     try {
-      if (a == "--memory") return memory_report();
-      else if (a == "--markdown") o.markdown = value();
-      else if (a == "--targets") o.targets = value();
-      else if (a == "--tsv") o.tsv = value();
-      else if (a == "--budget") o.budget = std::stod(value());
-      else if (a == "--min-reps") o.min_reps = std::stoi(value());
-      else if (a == "--max-reps") o.max_reps = std::stoi(value());
-      else if (a == "--builds") o.builds = std::stoi(value());
-      else if (a == "--target-pairs") o.target_pairs = std::stoul(value());
-      else if (a == "--envs") o.envs = split(value());
-      else if (a == "--mobiles") o.mobiles = split(value());
-      else if (a == "--quick") o.budget = 0.3, o.min_reps = 5;
-      else if (a == "-h" || a == "--help") return usage(nullptr);
-      else return usage(("unknown argument " + a).c_str());
+      if (a == "--memory")
+        return memory_report();
+      else if (a == "--markdown")
+        o.markdown = value();
+      else if (a == "--targets")
+        o.targets = value();
+      else if (a == "--tsv")
+        o.tsv = value();
+      else if (a == "--budget")
+        o.budget = std::stod(value());
+      else if (a == "--min-reps")
+        o.min_reps = std::stoi(value());
+      else if (a == "--max-reps")
+        o.max_reps = std::stoi(value());
+      else if (a == "--builds")
+        o.builds = std::stoi(value());
+      else if (a == "--target-pairs")
+        o.target_pairs = std::stoul(value());
+      else if (a == "--envs")
+        o.envs = split(value());
+      else if (a == "--mobiles")
+        o.mobiles = split(value());
+      else if (a == "--quick")
+        o.budget = 0.3, o.min_reps = 5;
+      else if (a == "-h" || a == "--help")
+        return usage(nullptr);
+      else
+        return usage(("unknown argument " + a).c_str());
     } catch (const std::exception& e) {
       return usage(e.what());
     }
@@ -687,7 +735,8 @@ int main(int argc, char** argv) {
               << thousands(terrain.triangle_count()) << " triangles, BVH built in "
               << ms(median(build_ms)) << " ms\n";
     for (const auto& mob : kMobiles)
-      if (wanted(o.mobiles, mob.label)) rows.push_back(bench_pair(es, *env, median(build_ms), mob, o));
+      if (wanted(o.mobiles, mob.label))
+        rows.push_back(bench_pair(es, *env, median(build_ms), mob, o));
   }
   std::cerr << "dmu-bench-collision: done in " << fmt("%.0f", seconds_since(t0)) << " s\n";
   if (!o.tsv.empty()) write_tsv(o.tsv, rows);

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 
-#include "dmu/core/geometry.hpp"
-#include "dmu/core/kinematics.hpp"
-#include "dmu/core/orientation.hpp"
+#include "dmu/geometry/geometry.hpp"
+#include "dmu/model/kinematics.hpp"
+#include "dmu/model/orientation.hpp"
 
 namespace dmu::dds {
 

@@ -1,7 +1,7 @@
 # Fault injection (label `faults`): real processes killed and resumed; each test on a DDS
 # domain of its own.
 add_executable(dmu_fault_tests test_resume.cpp test_hosts.cpp test_kills.cpp)
-target_link_libraries(dmu_fault_tests PRIVATE dmu::core nlohmann_json::nlohmann_json SQLite::SQLite3
+target_link_libraries(dmu_fault_tests PRIVATE dmu::session nlohmann_json::nlohmann_json SQLite::SQLite3
   GTest::gtest_main
   dmu::warnings)
 target_include_directories(dmu_fault_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

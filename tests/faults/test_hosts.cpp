@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "dmu/core/journal.hpp"
+#include "dmu/session/journal.hpp"
 #include "process_test.hpp"
 #include "reliability.hpp"
 

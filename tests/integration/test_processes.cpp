@@ -7,8 +7,8 @@
 #include <regex>
 #include <sstream>
 
-#include "dmu/core/scenario.hpp"
-#include "dmu/core/scene_collision.hpp"
+#include "dmu/model/scene_collision.hpp"
+#include "dmu/scenario/scenario.hpp"
 #include "process_test.hpp"
 
 namespace dmu::test {

@@ -14,7 +14,7 @@ gtest_discover_tests(dmu_spnav_tests PROPERTIES LABELS integration TIMEOUT 60)
 # dmu-operator as a process: the fake spacenavd, the keyboard (a FIFO) and recordings driving
 # sessions of real dmu-blackboard and dmu-agent processes.
 add_executable(dmu_operator_tests test_operator_processes.cpp)
-target_link_libraries(dmu_operator_tests PRIVATE dmu::core nlohmann_json::nlohmann_json GTest::gtest_main
+target_link_libraries(dmu_operator_tests PRIVATE dmu::session dmu::agents nlohmann_json::nlohmann_json GTest::gtest_main
   dmu::warnings)
 target_include_directories(dmu_operator_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
 target_compile_definitions(dmu_operator_tests PRIVATE

@@ -14,7 +14,7 @@
 #include <regex>
 #include <sstream>
 
-#include "dmu/core/operator_input.hpp"
+#include "dmu/agents/operator_input.hpp"
 #include "process_test.hpp"
 
 namespace fs = std::filesystem;

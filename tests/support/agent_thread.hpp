@@ -12,9 +12,10 @@
 #include <thread>
 #include <vector>
 
-#include "dmu/core/agent_runtime.hpp"
-#include "dmu/core/inprocess_bus.hpp"
-#include "dmu/core/session.hpp"
+#include "dmu/agents/agent_runtime.hpp"
+#include "dmu/protocol/inprocess_bus.hpp"
+#include "dmu/report/report.hpp"
+#include "dmu/session/session.hpp"
 
 namespace dmu::test {
 
@@ -61,6 +62,7 @@ inline InProcessRun run_in_process(const Scenario& s, const std::string& name,
   SessionOptions o;
   o.session_id = name;
   o.results_dir = temp_dir / ("dmu-" + name + "-" + std::to_string(::getpid()));
+  o.write_report = write_task_report;  // as dmu-blackboard does
   std::filesystem::remove_all(o.results_dir);
   Session session(s, server, o);
   std::vector<std::unique_ptr<AgentThread>> agents;

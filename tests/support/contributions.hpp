@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "dmu/core/blackboard.hpp"
+#include "dmu/blackboard/blackboard.hpp"
 
 namespace dmu::test {
 

@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "dmu/core/scenario.hpp"
-#include "dmu/core/scene_clearance.hpp"
-#include "dmu/core/scene_collision.hpp"
+#include "dmu/model/scene_clearance.hpp"
+#include "dmu/model/scene_collision.hpp"
+#include "dmu/scenario/scenario.hpp"
 
 namespace dmu::test {
 

@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <numbers>
 
-#include "dmu/core/geometry.hpp"
-#include "dmu/core/kinematics.hpp"
-#include "dmu/core/scenario.hpp"
+#include "dmu/geometry/geometry.hpp"
+#include "dmu/model/kinematics.hpp"
+#include "dmu/scenario/scenario.hpp"
 #include "dmu/viewer/viewer_model.hpp"
 
 namespace dmu::viewer {

@@ -16,8 +16,8 @@
 #include <thread>
 
 #include "agent_thread.hpp"
-#include "dmu/core/inprocess_bus.hpp"
-#include "dmu/core/session.hpp"
+#include "dmu/protocol/inprocess_bus.hpp"
+#include "dmu/session/session.hpp"
 #include "dmu/viewer/viewer_service.hpp"
 
 namespace dmu::viewer {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "dmu/core/scenario.hpp"
+#include "dmu/scenario/scenario.hpp"
 #include "dmu/verify/frames.hpp"
 #include "dmu/verify/raycast.hpp"
 

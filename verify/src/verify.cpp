@@ -12,7 +12,7 @@
 
 #include "dmu/common/html_text.hpp"
 #include "dmu/common/number_text.hpp"
-#include "dmu/core/journal.hpp"
+#include "dmu/session/journal.hpp"
 #include "path.hpp"
 #include "scene.hpp"
 #include "view.hpp"

@@ -5,7 +5,7 @@ include(GoogleTest)
 
 add_executable(dmu_verify_tests test_frames.cpp test_raycast.cpp test_path.cpp test_view.cpp
   test_program.cpp test_sessions.cpp)
-target_link_libraries(dmu_verify_tests PRIVATE dmu::verify dmu::core dmu::common fcl GTest::gtest_main
+target_link_libraries(dmu_verify_tests PRIVATE dmu::verify dmu::report dmu::common fcl GTest::gtest_main
   dmu::warnings)
 # White-box: the library's own headers (scene.hpp) and the tests' support (in-process runs).
 target_include_directories(dmu_verify_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src
@@ -19,7 +19,7 @@ gtest_discover_tests(dmu_verify_tests PROPERTIES LABELS unit TIMEOUT 120)
 # A real session, end to end: dmu-blackboard re-checks it and says so (exit code 7 on a
 # disagreement).
 add_executable(dmu_verify_integration_tests test_blackboard.cpp)
-target_link_libraries(dmu_verify_integration_tests PRIVATE dmu::verify dmu::core GTest::gtest_main
+target_link_libraries(dmu_verify_integration_tests PRIVATE dmu::verify dmu::report GTest::gtest_main
   dmu::warnings)
 target_include_directories(dmu_verify_integration_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(dmu_verify_integration_tests PRIVATE

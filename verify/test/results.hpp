@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "dmu/core/scenario.hpp"
-#include "dmu/core/trajectory_csv.hpp"
+#include "dmu/scenario/scenario.hpp"
+#include "dmu/session/trajectory_csv.hpp"
 
 namespace dmu::verify::test {
 

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <random>
 
-#include "dmu/core/scenario.hpp"
+#include "dmu/scenario/scenario.hpp"
 #include "dmu/verify/frames.hpp"
 
 namespace dmu::verify {

@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "dmu/core/journal.hpp"
+#include "dmu/session/journal.hpp"
 #include "dmu/verify/verify.hpp"
 #include "results.hpp"
 #include "scene.hpp"

@@ -5,7 +5,7 @@
 
 #include <random>
 
-#include "dmu/core/geometry.hpp"
+#include "dmu/geometry/geometry.hpp"
 #include "dmu/verify/raycast.hpp"
 
 namespace dmu::verify {

@@ -6,10 +6,10 @@
 #include <limits>
 #include <set>
 
+#include "dmu/agents/algorithm.hpp"
 #include "dmu/agents/registry.hpp"
-#include "dmu/core/agents.hpp"
-#include "dmu/core/geometry.hpp"
-#include "dmu/core/kinematics.hpp"
+#include "dmu/geometry/geometry.hpp"
+#include "dmu/model/kinematics.hpp"
 
 namespace dmu::viewer {
 

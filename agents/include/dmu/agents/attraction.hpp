@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "dmu/core/agents.hpp"
-#include "dmu/core/orientation.hpp"
+#include "dmu/agents/algorithm.hpp"
+#include "dmu/model/orientation.hpp"
 
 namespace dmu {
 

@@ -3,7 +3,7 @@
 #include <utility>
 #include <vector>
 
-#include "dmu/core/agents.hpp"
+#include "dmu/agents/algorithm.hpp"
 
 namespace dmu {
 

@@ -2,8 +2,8 @@
 #include <optional>
 #include <vector>
 
-#include "dmu/core/agents.hpp"
-#include "dmu/core/ik.hpp"
+#include "dmu/agents/algorithm.hpp"
+#include "dmu/model/ik.hpp"
 
 namespace dmu {
 

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <string>
 
-#include "dmu/core/agents.hpp"
+#include "dmu/agents/algorithm.hpp"
 
 namespace dmu {
 struct Target;

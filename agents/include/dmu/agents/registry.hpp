@@ -17,7 +17,7 @@
 #include <string_view>
 #include <vector>
 
-#include "dmu/core/agents.hpp"
+#include "dmu/agents/algorithm.hpp"
 
 namespace dmu {
 

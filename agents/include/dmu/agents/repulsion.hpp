@@ -3,9 +3,9 @@
 #include <optional>
 #include <vector>
 
-#include "dmu/core/agents.hpp"
-#include "dmu/core/scene_clearance.hpp"
-#include "dmu/core/scene_collision.hpp"
+#include "dmu/agents/algorithm.hpp"
+#include "dmu/model/scene_clearance.hpp"
+#include "dmu/model/scene_collision.hpp"
 
 namespace dmu {
 

@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
-#include "dmu/core/agents.hpp"
-#include "dmu/core/scene_collision.hpp"
-#include "dmu/core/visibility.hpp"
+#include "dmu/agents/algorithm.hpp"
+#include "dmu/geometry/view_cone.hpp"
+#include "dmu/model/scene_collision.hpp"
 
 namespace dmu {
 

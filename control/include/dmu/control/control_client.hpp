@@ -9,8 +9,8 @@
 #include <string_view>
 #include <vector>
 
-#include "dmu/core/bus.hpp"
-#include "dmu/core/messages.hpp"
+#include "dmu/protocol/bus.hpp"
+#include "dmu/protocol/messages.hpp"
 
 namespace dmu {
 

@@ -10,7 +10,7 @@
 #include <iostream>
 #include <string>
 
-#include "dmu/core/agent_runtime.hpp"
+#include "dmu/agents/agent_runtime.hpp"
 #include "dmu/dds/dds_bus.hpp"
 
 namespace dmu::dds {

@@ -2,7 +2,7 @@
 // Core types <-> IDL types. from_msg() copies what arrived; validation is the blackboard's.
 
 #include "dmu.h"
-#include "dmu/core/messages.hpp"
+#include "dmu/protocol/messages.hpp"
 
 namespace dmu::dds {
 

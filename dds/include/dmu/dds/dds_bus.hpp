@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "dmu/core/bus.hpp"
+#include "dmu/protocol/bus.hpp"
 
 namespace dmu::dds {
 

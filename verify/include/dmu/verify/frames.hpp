@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-#include "dmu/core/model.hpp"
+#include "dmu/model/model.hpp"
 
 namespace dmu::verify {
 

@@ -8,7 +8,7 @@
 #include <optional>
 #include <vector>
 
-#include "dmu/core/geometry.hpp"
+#include "dmu/geometry/geometry.hpp"
 
 namespace dmu::verify {
 

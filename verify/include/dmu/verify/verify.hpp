@@ -32,7 +32,7 @@
 #include <string>
 #include <vector>
 
-#include "dmu/core/scenario.hpp"
+#include "dmu/scenario/scenario.hpp"
 #include "dmu/verify/frames.hpp"
 
 namespace dmu::verify {

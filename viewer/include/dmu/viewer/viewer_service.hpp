@@ -11,7 +11,7 @@
 #include <optional>
 #include <string>
 
-#include "dmu/core/bus.hpp"
+#include "dmu/protocol/bus.hpp"
 #include "dmu/viewer/viewer_model.hpp"
 #include "dmu/viewer/web_server.hpp"
 

@@ -1,0 +1,1 @@
+dmu_unit_tests(report SOURCES test_report.cpp LINK dmu::report)

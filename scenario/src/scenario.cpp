@@ -1,0 +1,807 @@
+#include "dmu/scenario/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include "dmu/agents/registry.hpp"
+#include "dmu/geometry/geometry.hpp"
+#include "dmu/model/kinematics.hpp"
+#include "dmu/model/orientation.hpp"
+
+namespace dmu {
+
+SessionDescription describe(const Scenario& scenario, const std::string& session_id) {
+  SessionDescription d;
+  d.session_id = session_id;
+  d.scenario = scenario.name;
+  d.mode = scenario.mode;
+  d.delta_pos = scenario.delta_pos;
+  d.delta_or = scenario.delta_or;
+  d.model = scenario.model;
+  d.agents = scenario.agents;
+  std::sort(d.agents.begin(), d.agents.end(),
+            [](const AgentSpec& a, const AgentSpec& b) { return a.id < b.id; });
+  d.goal = scenario.goal;
+  return d;
+}
+
+namespace {
+
+class Parser {
+ public:
+  Parser(std::string source, std::filesystem::path base_dir,
+         const std::map<std::string, std::string>* embedded = nullptr)
+      : source_(std::move(source)), base_dir_(std::move(base_dir)), embedded_(embedded) {}
+
+  [[noreturn]] void fail(const YAML::Node& node, const std::string& what) const {
+    std::ostringstream os;
+    os << source_;
+    if (node.IsDefined() && node.Mark().line >= 0)
+      os << ":" << node.Mark().line + 1 << ":" << node.Mark().column + 1;
+    os << ": " << what;
+    throw ScenarioError(os.str());
+  }
+
+  void only_keys(const YAML::Node& map, const std::set<std::string>& allowed,
+                 const std::string& where) const {
+    if (!map.IsMap()) fail(map, where + " must be a mapping");
+    for (const auto& kv : map) {
+      const auto key = kv.first.as<std::string>();
+      if (!allowed.contains(key)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(kv.first, "unknown key '" + key + "' in " + where + " (allowed: " + list + ")");
+      }
+    }
+  }
+
+  const YAML::Node require(const YAML::Node& map, const std::string& key,
+                           const std::string& where) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined() || n.IsNull()) fail(map, where + " needs '" + key + "'");
+    return n;
+  }
+
+  double number(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be a number");
+    double v = 0.0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(n, what + " must be a number, not '" + n.Scalar() + "'");
+    }
+    if (!std::isfinite(v)) fail(n, what + " must be finite");
+    return v;
+  }
+
+  double positive(const YAML::Node& n, const std::string& what) const {
+    const double v = number(n, what);
+    if (v <= 0.0) fail(n, what + " must be > 0");
+    return v;
+  }
+
+  std::uint64_t count(const YAML::Node& n, const std::string& what, std::uint64_t min) const {
+    const double v = number(n, what);
+    if (v < static_cast<double>(min) || v != std::floor(v) || v > 1e15)
+      fail(n, what + " must be a whole number >= " + std::to_string(min));
+    return static_cast<std::uint64_t>(v);
+  }
+
+  std::string text(const YAML::Node& n, const std::string& what) const {
+    if (!n.IsScalar()) fail(n, what + " must be a string");
+    auto s = n.as<std::string>();
+    if (s.empty()) fail(n, what + " must not be empty");
+    if (s.size() > 128) fail(n, what + " is longer than 128 characters");
+    return s;
+  }
+
+  // Names end up in file names, CSV headers and log lines: keep them plain.
+  std::string identifier(const YAML::Node& n, const std::string& what) const {
+    auto s = text(n, what);
+    for (char ch : s)
+      if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
+        fail(n, what + " '" + s + "' may hold only letters, digits, '_', '-' and '.'");
+    return s;
+  }
+
+  bool flag(const YAML::Node& n, const std::string& what) const {
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(n, what + " must be true or false");
+    }
+  }
+
+  Scenario parse(const std::string& yaml_text) {
+    YAML::Node root;
+    try {
+      root = YAML::Load(yaml_text);
+    } catch (const YAML::ParserException& e) {
+      throw ScenarioError(source_ + ":" + std::to_string(e.mark.line + 1) + ":" +
+                          std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+    }
+    if (!root.IsMap()) fail(root, "a scenario must be a YAML mapping");
+    only_keys(root,
+              {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period",
+               "agent_timeout", "startup_timeout", "stop", "actors", "targets", "goal", "agents",
+               "environment", "task", "waypoints", "allow_path_collisions", "path_resolution"},
+              "the scenario");
+    Scenario s;
+    s.source = source_;
+    s.name = identifier(require(root, "name", "the scenario"), "name");
+
+    if (root["angle_unit"]) {
+      const auto unit = text(root["angle_unit"], "angle_unit");
+      if (unit == "deg")
+        angle_ = std::numbers::pi / 180.0;
+      else if (unit == "rad")
+        angle_ = 1.0;
+      else
+        fail(root["angle_unit"], "angle_unit must be 'deg' or 'rad'");
+    }
+    if (root["mode"]) {
+      const auto mode = text(root["mode"], "mode");
+      if (mode == "lockstep")
+        s.mode = Mode::Lockstep;
+      else if (mode == "realtime")
+        s.mode = Mode::Realtime;
+      else
+        fail(root["mode"], "mode must be 'lockstep' or 'realtime', not '" + mode + "'");
+    }
+    s.delta_pos = positive(require(root, "delta_pos", "the scenario"), "delta_pos");
+    s.delta_or = angle_ * positive(require(root, "delta_or", "the scenario"), "delta_or");
+    if (root["tick_period"]) s.timing.tick_period = positive(root["tick_period"], "tick_period");
+    if (root["agent_timeout"])
+      s.timing.agent_timeout = positive(root["agent_timeout"], "agent_timeout");
+    if (root["startup_timeout"])
+      s.timing.startup_timeout = positive(root["startup_timeout"], "startup_timeout");
+    if (root["allow_path_collisions"])
+      s.allow_path_collisions = flag(root["allow_path_collisions"], "allow_path_collisions");
+    s.path_resolution = root["path_resolution"]
+                            ? positive(root["path_resolution"], "path_resolution")
+                            : s.delta_pos / 4.0;
+    if (const auto stop = root["stop"]) {
+      only_keys(stop, {"max_ticks", "stall_ticks", "stall_epsilon"}, "stop");
+      if (stop["max_ticks"]) s.stop.max_ticks = count(stop["max_ticks"], "stop.max_ticks", 1);
+      if (stop["stall_ticks"])
+        s.stop.stall_ticks = count(stop["stall_ticks"], "stop.stall_ticks", 1);
+      if (stop["stall_epsilon"])
+        s.stop.stall_epsilon = positive(stop["stall_epsilon"], "stop.stall_epsilon");
+    }
+
+    const auto actors = require(root, "actors", "the scenario");
+    if (!actors.IsSequence() || actors.size() == 0) fail(actors, "actors must be a non-empty list");
+    for (const auto& a : actors) parse_actor(a, s);
+
+    if (const auto env = root["environment"]) {
+      if (!env.IsSequence()) fail(env, "environment must be a list of bodies");
+      for (const auto& b : env) s.model.bodies.push_back(parse_body(b, "", s.model));
+    }
+
+    if (const auto targets = root["targets"]) {
+      if (!targets.IsSequence()) fail(targets, "targets must be a list");
+      for (const auto& t : targets) {
+        only_keys(t, {"name", "position", "body", "orientation"}, "a target");
+        Target target;
+        target.name = identifier(require(t, "name", "a target"), "target name");
+        if (s.model.target_index(target.name)) fail(t, "two targets named '" + target.name + "'");
+        const auto p = require(t, "position", "target '" + target.name + "'");
+        if (!p.IsSequence() || p.size() < 2 || p.size() > 3)
+          fail(p, "position of target '" + target.name + "' must be [x, y] or [x, y, z]");
+        target.x = number(p[0], "target x");
+        target.y = number(p[1], "target y");
+        if (p.size() == 3) target.z = number(p[2], "target z");
+        if (t["body"]) {
+          target.body = text(t["body"], "target body");
+          bool known = false;
+          for (const auto& b : s.model.bodies)
+            known = known || (b.actor.empty() && b.name == target.body);
+          if (!known)
+            fail(t["body"], "target '" + target.name + "' lies on '" + target.body +
+                                "', which is no body of the environment (name one of its bodies)");
+        }
+        if (const auto o = t["orientation"]) {
+          if (!o.IsSequence() || o.size() != 3)
+            fail(o, "orientation of target '" + target.name + "' must be [roll, pitch, yaw]");
+          const Rpy rpy{angle_ * number(o[0], "target roll"), angle_ * number(o[1], "target pitch"),
+                        angle_ * number(o[2], "target yaw")};
+          if (!valid_orientation(rpy))
+            fail(o, "orientation of target '" + target.name +
+                        "' must lie within one turn (360 deg) on each angle; check angle_unit");
+          target.orientation = rpy;
+        }
+        s.model.targets.push_back(target);
+      }
+    }
+
+    if (const auto t = root["task"]) {
+      only_keys(t,
+                {"kind", "actor", "target", "eye", "cone_min", "field_of_view", "max_distance",
+                 "head", "comfort", "reach"},
+                "task");
+      const auto kind = text(require(t, "kind", "task"), "task kind");
+      if (kind != "visibility")
+        fail(t["kind"], "task kind must be 'visibility', not '" + kind + "'");
+      VisibilityTask v;
+      v.actor = text(require(t, "actor", "task"), "task actor");
+      v.target = text(require(t, "target", "task"), "task target");
+      if (t["eye"]) v.eye = text(t["eye"], "task eye");
+      if (t["cone_min"]) v.cone_min = positive(t["cone_min"], "task cone_min");
+      if (t["field_of_view"]) {
+        v.field_of_view = angle_ * positive(t["field_of_view"], "task field_of_view");
+        if (v.field_of_view > std::numbers::pi)
+          fail(t["field_of_view"], "task field_of_view is a half-angle: at most 180 degrees");
+      }
+      if (t["max_distance"]) v.max_distance = positive(t["max_distance"], "task max_distance");
+      const auto ai = s.model.actor_index(v.actor);
+      if (!ai) fail(t, "task names unknown actor '" + v.actor + "'");
+      if (!s.model.target_index(v.target)) fail(t, "task names unknown target '" + v.target + "'");
+      const Actor& actor = s.model.actors[*ai];
+      if (!actor.kinematics || !actor.kinematics->link_index(v.eye))
+        fail(t,
+             "task actor '" + v.actor + "' has no link '" + v.eye + "' (it needs a urdf with one)");
+      auto has_dof = [&](const std::string& name) {
+        for (const auto& dof : actor.dofs)
+          if (dof.name == name) return true;
+        return false;
+      };
+      if (const auto h = t["head"]) {
+        if (!h.IsMap()) fail(h, "task head must map flexion, lateral and rotation to joints");
+        only_keys(h, {"flexion", "lateral", "rotation"}, "task head");
+        for (auto [key, field] :
+             {std::pair{"flexion", &v.head.flexion}, std::pair{"lateral", &v.head.lateral},
+              std::pair{"rotation", &v.head.rotation}}) {
+          if (!h[key]) {
+            field->clear();  // named roles only: the others are absent
+            continue;
+          }
+          *field = text(h[key], std::string("task head ") + key);
+          if (!has_dof(*field))
+            fail(h[key], "task actor '" + v.actor + "' has no joint '" + *field + "'");
+        }
+      } else {
+        // The defaults name the manikin's joints; an actor without them has no such role.
+        for (auto* field : {&v.head.flexion, &v.head.lateral, &v.head.rotation})
+          if (!has_dof(*field)) field->clear();
+      }
+      if (const auto r = t["reach"]) {
+        only_keys(
+            r,
+            {"link", "point", "target", "axis", "direction", "tolerance", "orientation_tolerance"},
+            "task reach");
+        ReachTask rt;
+        rt.target = v.target;
+        if (r["link"]) rt.link = text(r["link"], "task reach link");
+        if (!actor.kinematics->link_index(rt.link))
+          fail(r, "task actor '" + v.actor + "' has no link '" + rt.link + "'");
+        if (r["target"]) rt.target = text(r["target"], "task reach target");
+        if (!s.model.target_index(rt.target))
+          fail(r, "task reach names unknown target '" + rt.target + "'");
+        auto unit = [&](const YAML::Node& n, const char* what) {
+          const auto x = numbers(n, 3, what);
+          const double len = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+          if (!(len > 0)) fail(n, std::string("task reach ") + what + " must not be zero");
+          return std::array<double, 3>{x[0] / len, x[1] / len, x[2] / len};
+        };
+        if (r["point"]) {
+          const auto x = numbers(r["point"], 3, "task reach point");
+          rt.point = {x[0], x[1], x[2]};
+        }
+        if (r["axis"] || r["direction"]) {
+          if (!(r["axis"] && r["direction"])) fail(r, "task reach: axis and direction go together");
+          rt.axis = unit(r["axis"], "axis");
+          rt.direction = unit(r["direction"], "direction");
+        }
+        if (r["tolerance"]) rt.tolerance = positive(r["tolerance"], "task reach tolerance");
+        if (r["orientation_tolerance"])
+          rt.orientation_tolerance =
+              angle_ * positive(r["orientation_tolerance"], "task reach orientation_tolerance");
+        v.reach = rt;
+      }
+      if (const auto c = t["comfort"]) {
+        if (!c.IsMap()) fail(c, "task comfort must map joint names to [lower, upper]");
+        for (const auto& kv : c) {
+          ComfortRange r;
+          r.joint = text(kv.first, "task comfort joint");
+          if (!has_dof(r.joint))
+            fail(kv.first, "task actor '" + v.actor + "' has no joint '" + r.joint + "'");
+          const auto& range = kv.second;
+          if (!range.IsSequence() || range.size() != 2)
+            fail(range, "task comfort of '" + r.joint + "' must be [lower, upper]");
+          r.lower = angle_ * number(range[0], "comfort lower");
+          r.upper = angle_ * number(range[1], "comfort upper");
+          if (!(r.lower <= r.upper))
+            fail(range, "task comfort of '" + r.joint + "': lower > upper");
+          v.comfort.push_back(r);
+        }
+      }
+      if (root["goal"]) fail(t, "a scenario has a goal or a task, not both");
+      s.visibility = v;
+    }
+
+    if (const auto g = root["goal"]) {
+      if (g["collision_free_path"])
+        fail(g["collision_free_path"],
+             "goal collision_free_path is gone: every task's path is judged at every tick and "
+             "between ticks; remove the key (allow_path_collisions: true at the top level keeps "
+             "the paper's behaviour, for replaying its figures)");
+      only_keys(g, {"actor", "target", "tolerance", "orientation_tolerance"}, "goal");
+      Goal goal;
+      goal.actor = text(require(g, "actor", "goal"), "goal actor");
+      goal.target = text(require(g, "target", "goal"), "goal target");
+      goal.tolerance = positive(require(g, "tolerance", "goal"), "goal tolerance");
+      if (!s.model.actor_index(goal.actor))
+        fail(g, "goal names unknown actor '" + goal.actor + "'");
+      if (!s.model.target_index(goal.target))
+        fail(g, "goal names unknown target '" + goal.target + "'");
+      const Actor& actor = s.model.actors[*s.model.actor_index(goal.actor)];
+      if (!actor.dof_index("x") && !actor.dof_index("y") && !actor.dof_index("z"))
+        fail(g, "goal actor '" + goal.actor + "' has no position DOF named x, y or z");
+      if (g["orientation_tolerance"]) {
+        goal.orientation_tolerance =
+            angle_ * positive(g["orientation_tolerance"], "goal orientation_tolerance");
+        if (!valid_orientation_tolerance(goal.orientation_tolerance))
+          fail(g["orientation_tolerance"], "goal orientation_tolerance must be at most 180 deg");
+      }
+      if (const auto& o = s.model.targets[*s.model.target_index(goal.target)].orientation)
+        if (const std::string why = orientation_unreachable(actor, *o); !why.empty())
+          fail(g, "goal target '" + goal.target +
+                      "' has an orientation the goal actor cannot take: " + why);
+      s.goal = goal;
+    }
+
+    if (const auto wps = root["waypoints"]) {
+      if (!wps.IsSequence()) fail(wps, "waypoints must be a list of {actor, target, tolerance}");
+      if (wps.size() > Limits{}.max_waypoints)
+        fail(wps, "at most " + std::to_string(Limits{}.max_waypoints) +
+                      " waypoints (the blackboard keeps no more)");
+      for (const auto& w : wps) {
+        only_keys(w, {"actor", "target", "tolerance", "orientation_tolerance"}, "a waypoint");
+        Waypoint wp;
+        wp.actor = text(require(w, "actor", "a waypoint"), "waypoint actor");
+        wp.label = text(require(w, "target", "a waypoint"), "waypoint target");
+        wp.tolerance = w["tolerance"] ? positive(w["tolerance"], "waypoint tolerance") : 0.05;
+        const auto ai = s.model.actor_index(wp.actor);
+        if (!ai) fail(w, "waypoint names unknown actor '" + wp.actor + "'");
+        const Actor& actor = s.model.actors[*ai];
+        if (!actor.dof_index("x") || !actor.dof_index("y"))
+          fail(w, "waypoint actor '" + wp.actor + "' has no x and y DOFs");
+        const auto ti = s.model.target_index(wp.label);
+        if (!ti) fail(w, "waypoint names unknown target '" + wp.label + "'");
+        wp.x = s.model.targets[*ti].x;
+        wp.y = s.model.targets[*ti].y;
+        wp.z = s.model.targets[*ti].z;
+        wp.orientation = s.model.targets[*ti].orientation;
+        if (w["orientation_tolerance"]) {
+          wp.orientation_tolerance =
+              angle_ * positive(w["orientation_tolerance"], "waypoint orientation_tolerance");
+          if (!valid_orientation_tolerance(wp.orientation_tolerance))
+            fail(w["orientation_tolerance"],
+                 "waypoint orientation_tolerance must be at most 180 deg");
+        }
+        if (wp.orientation)
+          if (const std::string why = orientation_unreachable(actor, *wp.orientation); !why.empty())
+            fail(w, "waypoint target '" + wp.label +
+                        "' has an orientation its actor cannot take: " + why);
+        s.waypoints.push_back(wp);
+      }
+    }
+
+    const auto agents = require(root, "agents", "the scenario");
+    if (!agents.IsSequence() || agents.size() == 0) fail(agents, "agents must be a non-empty list");
+    std::set<std::string> ids;
+    for (const auto& a : agents) {
+      only_keys(a, {"id", "kind", "actor", "dofs", "rate", "paused", "params"}, "an agent");
+      AgentSpec spec;
+      spec.id = identifier(require(a, "id", "an agent"), "agent id");
+      if (!ids.insert(spec.id).second) fail(a, "two agents have the id '" + spec.id + "'");
+      spec.kind = text(require(a, "kind", "agent '" + spec.id + "'"), "agent kind");
+      spec.actor = text(require(a, "actor", "agent '" + spec.id + "'"), "agent actor");
+      const auto ai = s.model.actor_index(spec.actor);
+      if (!ai)
+        fail(a["actor"], "agent '" + spec.id + "' drives unknown actor '" + spec.actor + "'");
+      const Actor& actor = s.model.actors[*ai];
+      const auto dofs = require(a, "dofs", "agent '" + spec.id + "'");
+      if (!dofs.IsSequence() || dofs.size() == 0) fail(dofs, "dofs must be a non-empty list");
+      for (const auto& d : dofs) {
+        auto name = text(d, "DOF name");
+        if (!actor.dof_index(name))
+          fail(d, "agent '" + spec.id + "': actor '" + actor.name + "' has no DOF '" + name + "'");
+        spec.dofs.push_back(std::move(name));
+      }
+      if (a["rate"]) {
+        const auto r = count(a["rate"], "rate of agent '" + spec.id + "'", 1);
+        if (r > 1000000) fail(a["rate"], "rate must be <= 1000000");
+        spec.rate = static_cast<std::uint32_t>(r);
+      }
+      if (a["paused"]) spec.paused = flag(a["paused"], "paused");
+      if (a["params"]) {
+        if (!a["params"].IsMap()) fail(a["params"], "params must be a mapping");
+        YAML::Emitter out;
+        out << YAML::Flow << a["params"];
+        spec.params = out.c_str();
+      } else {
+        spec.params = "{}";
+      }
+      s.agents.push_back(std::move(spec));
+    }
+    // Each agent against its kind's schema (agents/registry.hpp), once the entries themselves
+    // are known to be well formed.
+    for (std::size_t i = 0; i < s.agents.size(); ++i) check_kind(agents[i], s.agents[i], s);
+    return s;
+  }
+
+ private:
+  void check_kind(const YAML::Node& a, const AgentSpec& spec, const Scenario& s) const {
+    const AgentKind* kind = find_agent_kind(spec.kind);
+    if (!kind) {
+      std::vector<std::string> names;
+      for (const auto& k : agent_registry()) names.push_back(k.name);
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      fail(a["kind"], "agent '" + spec.id + "': unknown kind '" + spec.kind + "'" +
+                          did_you_mean(spec.kind, names) + " (kinds: " + list + ")");
+    }
+    const Actor& actor = s.model.actors[*s.model.actor_index(spec.actor)];
+    for (std::size_t k = 0; k < spec.dofs.size(); ++k) {
+      const std::size_t di = *actor.dof_index(spec.dofs[k]);
+      if (kind->dofs != DofUse::Any && di < actor.root_dof_count())
+        fail(a["dofs"][k], "agent '" + spec.id + "' (" + spec.kind + ") drives joints only; '" +
+                               spec.dofs[k] + "' is a root DOF of '" + actor.name + "'");
+      if (kind->dofs == DofUse::RevoluteJoints && actor.dofs[di].kind != DofKind::Rotational)
+        fail(a["dofs"][k], "agent '" + spec.id + "' (" + spec.kind +
+                               ") drives revolute joints only; '" + spec.dofs[k] + "' is not one");
+    }
+    if (const auto problem = check_params(*kind, a["params"]))
+      fail(problem->node.IsDefined() ? problem->node : a,
+           "agent '" + spec.id + "' (" + spec.kind + "): " + problem->message);
+  }
+
+  std::vector<double> numbers(const YAML::Node& n, std::size_t count,
+                              const std::string& what) const {
+    if (!n.IsSequence() || n.size() != count)
+      fail(n, what + " must be a list of " + std::to_string(count) + " numbers");
+    std::vector<double> v;
+    for (const auto& x : n) v.push_back(number(x, what));
+    return v;
+  }
+
+  int segments(const YAML::Node& shape, const std::string& what) const {
+    if (!shape["segments"]) return 32;
+    return static_cast<int>(count(shape["segments"], what + " segments", 3));
+  }
+
+  // One body: a primitive or a mesh file, posed and checked. For an actor's body the pose is
+  // in the actor's frame.
+  Body parse_body(const YAML::Node& b, const std::string& actor, const SceneModel& model) const {
+    only_keys(b,
+              {"name", "box", "sphere", "cylinder", "capsule", "mesh", "pose", "allow_non_manifold",
+               "may_touch"},
+              "a body");
+    Body body;
+    body.actor = actor;
+    if (b["name"])
+      body.name = identifier(b["name"], "body name");
+    else
+      body.name = (actor.empty() ? "body" : actor) + "-" + std::to_string(model.bodies.size());
+    for (const auto& other : model.bodies)
+      if (other.name == body.name) fail(b, "two bodies named '" + body.name + "'");
+    if (b["allow_non_manifold"])
+      body.allow_non_manifold = flag(b["allow_non_manifold"], "allow_non_manifold");
+    if (const auto t = b["may_touch"]) {
+      if (!t.IsSequence()) fail(t, "may_touch must be a list of body or actor names");
+      for (const auto& n : t) body.may_touch.push_back(text(n, "may_touch name"));
+    }
+    const std::string where = "body '" + body.name + "'";
+    int shapes = 0;
+    for (const char* k : {"box", "sphere", "cylinder", "capsule", "mesh"}) shapes += b[k] ? 1 : 0;
+    if (shapes != 1) fail(b, where + " needs exactly one of box, sphere, cylinder, capsule, mesh");
+    Mesh mesh;
+    std::string source = source_ + ": " + where;
+    try {
+      if (const YAML::Node n = b["box"]) {
+        only_keys(n, {"size"}, where + " box");
+        const auto v = numbers(require(n, "size", where + " box"), 3, "box size");
+        mesh = make_box(Eigen::Vector3d(v[0], v[1], v[2]));
+      } else if (const YAML::Node n = b["sphere"]) {
+        only_keys(n, {"radius", "segments"}, where + " sphere");
+        mesh = make_sphere(positive(require(n, "radius", where), "radius"), segments(n, where));
+      } else if (const YAML::Node n = b["cylinder"]) {
+        only_keys(n, {"radius", "length", "segments"}, where + " cylinder");
+        mesh = make_cylinder(positive(require(n, "radius", where), "radius"),
+                             positive(require(n, "length", where), "length"), segments(n, where));
+      } else if (const YAML::Node n = b["capsule"]) {
+        only_keys(n, {"radius", "length", "segments"}, where + " capsule");
+        mesh = make_capsule(positive(require(n, "radius", where), "radius"),
+                            positive(require(n, "length", where), "length"), segments(n, where));
+      } else {
+        const YAML::Node mn = b["mesh"];
+        only_keys(mn, {"file", "unit", "scale"}, where + " mesh");
+        const std::filesystem::path file = text(require(mn, "file", where + " mesh"), "mesh file");
+        if (embedded_) fail(mn, "a built-in scenario cannot name mesh files");
+        const std::filesystem::path path = file.is_absolute() ? file : base_dir_ / file;
+        double scale = mn["scale"] ? positive(mn["scale"], "mesh scale") : 1.0;
+        if (mn["unit"]) {
+          try {
+            scale *= unit_scale(text(mn["unit"], "mesh unit"));
+          } catch (const std::invalid_argument& e) {
+            fail(mn["unit"], e.what());
+          }
+        }
+        source = path.string();
+        mesh = load_mesh_file(path);
+        transform(mesh, Eigen::Isometry3d::Identity(), scale);
+      }
+    } catch (const GeometryError& e) {
+      fail(b, e.what());
+    }
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    if (const auto p = b["pose"]) {
+      only_keys(p, {"xyz", "rpy"}, where + " pose");
+      if (p["xyz"]) {
+        const auto t = numbers(p["xyz"], 3, "pose xyz");
+        pose.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+      }
+      if (p["rpy"]) {
+        const auto r = numbers(p["rpy"], 3, "pose rpy");
+        pose.linear() = rotation_rpy(angle_ * r[0], angle_ * r[1], angle_ * r[2]);
+      }
+    }
+    transform(mesh, pose);
+    try {
+      validate_mesh(mesh, source, body.allow_non_manifold);
+    } catch (const GeometryError& e) {
+      fail(b, e.what());
+    }
+    body.mesh = std::make_shared<const Mesh>(std::move(mesh));
+    return body;
+  }
+
+  // An articulated actor: the URDF's movable joints become DOFs after the root ones, its links'
+  // collision shapes become bodies hanging from those links.
+  void add_urdf(const YAML::Node& n, Actor& actor, std::vector<Body>& bodies) const {
+    const std::filesystem::path file = text(n, "urdf");
+    std::filesystem::path path = file.is_absolute() ? file : base_dir_ / file;
+    std::ostringstream xml;
+    if (embedded_) {
+      // A built-in scenario carries its files.
+      const auto it = embedded_->find(file.generic_string());
+      if (it == embedded_->end()) fail(n, "the built-in scenario has no file " + file.string());
+      xml << it->second;
+      path = "<built-in>/" + file.generic_string();
+    } else {
+      std::ifstream in(path);
+      if (!in) fail(n, "cannot open the URDF file " + path.string());
+      xml << in.rdbuf();
+    }
+    std::shared_ptr<const KinematicModel> kin;
+    try {
+      kin = std::make_shared<const KinematicModel>(
+          KinematicModel::from_urdf(xml.str(), path.string()));
+    } catch (const std::invalid_argument& e) {
+      fail(n, e.what());
+    }
+    for (std::size_t d = 0; d < kin->dof_count(); ++d) {
+      const KinematicJoint& j = kin->dof_joint(d);
+      if (actor.dof_index(j.name))
+        fail(n, "URDF joint '" + j.name + "' has the name of a root DOF of '" + actor.name + "'");
+      for (char ch : j.name)
+        if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
+          fail(n, "URDF joint '" + j.name +
+                      "': DOF names may hold only letters, digits, '_', '-' and '.'");
+      Dof dof;
+      dof.name = j.name;
+      dof.kind = j.type == JointType::Prismatic ? DofKind::Translational : DofKind::Rotational;
+      dof.continuous = j.type == JointType::Continuous;
+      dof.lower = dof.continuous ? -std::numbers::pi : j.lower;
+      dof.upper = dof.continuous ? std::numbers::pi : j.upper;
+      if (!dof.continuous && !(dof.lower < dof.upper))
+        fail(n, "URDF joint '" + j.name + "' has an empty range [lower, upper]");
+      actor.dofs.push_back(std::move(dof));
+    }
+    for (const auto& link : kin->links()) {
+      for (std::size_t k = 0; k < link.collision.size(); ++k) {
+        const LinkShape& shape = link.collision[k];
+        Mesh mesh;
+        const std::string where = path.string() + ": link '" + link.name + "'";
+        try {
+          switch (shape.kind) {
+            case LinkShape::Kind::Box:
+              mesh = make_box(shape.size);
+              break;
+            case LinkShape::Kind::Sphere:
+              mesh = make_sphere(shape.size.x(), 24);
+              break;
+            case LinkShape::Kind::Cylinder:
+              mesh = make_cylinder(shape.size.x(), shape.size.y(), 24);
+              break;
+            case LinkShape::Kind::Mesh: {
+              const std::filesystem::path mf = shape.mesh_file;
+              mesh = load_mesh_file(mf.is_absolute() ? mf : path.parent_path() / mf);
+              for (auto& v : mesh.vertices) v = v.cwiseProduct(shape.mesh_scale);
+              break;
+            }
+          }
+          transform(mesh, shape.origin);
+          validate_mesh(mesh, where);
+        } catch (const GeometryError& e) {
+          fail(n, where + ": " + e.what());
+        }
+        Body b;
+        b.name = actor.name + "." + link.name + (k ? "." + std::to_string(k) : "");
+        b.actor = actor.name;
+        b.link = link.name;
+        b.mesh = std::make_shared<const Mesh>(std::move(mesh));
+        bodies.push_back(std::move(b));
+      }
+    }
+    actor.kinematics = std::move(kin);
+    actor.urdf = xml.str();
+  }
+
+  void parse_actor(const YAML::Node& a, Scenario& s) const {
+    only_keys(a, {"name", "dofs", "start", "geometry", "urdf", "keep_aspect", "support"},
+              "an actor");
+    Actor actor;
+    actor.name = identifier(require(a, "name", "an actor"), "actor name");
+    if (s.model.actor_index(actor.name)) fail(a, "two actors named '" + actor.name + "'");
+    const auto dofs = require(a, "dofs", "actor '" + actor.name + "'");
+    if (!dofs.IsSequence() || dofs.size() == 0) fail(dofs, "dofs must be a non-empty list");
+    for (const auto& d : dofs) {
+      only_keys(d, {"name", "type", "lower", "upper", "continuous"}, "a DOF");
+      Dof dof;
+      dof.name = identifier(require(d, "name", "a DOF"), "DOF name");
+      if (actor.dof_index(dof.name)) fail(d, "two DOFs named '" + dof.name + "'");
+      const auto type = text(require(d, "type", "DOF '" + dof.name + "'"), "DOF type");
+      if (type == "translational")
+        dof.kind = DofKind::Translational;
+      else if (type == "rotational")
+        dof.kind = DofKind::Rotational;
+      else
+        fail(d["type"], "DOF type must be 'translational' or 'rotational', not '" + type + "'");
+      const double unit = dof.kind == DofKind::Rotational ? angle_ : 1.0;
+      if (d["continuous"]) dof.continuous = flag(d["continuous"], "continuous");
+      if (dof.continuous) {
+        if (dof.kind != DofKind::Rotational)
+          fail(d, "DOF '" + dof.name + "': only a rotational DOF can be continuous");
+        if (d["lower"] || d["upper"])
+          fail(d, "DOF '" + dof.name + "' is continuous and so has no lower/upper");
+        dof.lower = -std::numbers::pi;
+        dof.upper = std::numbers::pi;
+      } else {
+        dof.lower = unit * number(require(d, "lower", "DOF '" + dof.name + "'"), "lower");
+        dof.upper = unit * number(require(d, "upper", "DOF '" + dof.name + "'"), "upper");
+        if (!(dof.lower < dof.upper)) fail(d, "DOF '" + dof.name + "': lower must be < upper");
+      }
+      actor.dofs.push_back(std::move(dof));
+    }
+    std::vector<Body> link_bodies;
+    if (a["urdf"]) add_urdf(a["urdf"], actor, link_bodies);
+    std::vector<double> q(actor.dofs.size(), 0.0);
+    for (std::size_t i = 0; i < actor.dofs.size(); ++i) {
+      const Dof& dof = actor.dofs[i];
+      if (!dof.continuous && (0.0 < dof.lower || 0.0 > dof.upper))
+        q[i] = 0.5 * (dof.lower + dof.upper);  // default start: zero, or mid-range
+    }
+    if (const auto start = a["start"]) {
+      if (!start.IsMap()) fail(start, "start must map DOF names to values");
+      for (const auto& kv : start) {
+        const auto name = kv.first.as<std::string>();
+        const auto di = actor.dof_index(name);
+        if (!di) fail(kv.first, "start names unknown DOF '" + name + "' of '" + actor.name + "'");
+        const Dof& dof = actor.dofs[*di];
+        const double unit = dof.kind == DofKind::Rotational ? angle_ : 1.0;
+        const double v = unit * number(kv.second, "start value of '" + name + "'");
+        if (dof.continuous)
+          q[*di] = wrap_angle(v);
+        else if (v < dof.lower || v > dof.upper)
+          fail(kv.second, "start value of '" + name + "' is outside its limits");
+        else
+          q[*di] = v;
+      }
+    }
+    for (auto& b : link_bodies) s.model.bodies.push_back(std::move(b));
+    if (const auto g = a["geometry"]) {
+      if (!g.IsSequence())
+        fail(g, "geometry of actor '" + actor.name + "' must be a list of bodies");
+      for (const auto& b : g) s.model.bodies.push_back(parse_body(b, actor.name, s.model));
+    }
+    if (const auto k = a["keep_aspect"]) {
+      only_keys(k, {"link", "point", "axis", "dofs"}, "keep_aspect");
+      if (!actor.kinematics) fail(k, "keep_aspect needs an actor with a urdf");
+      AspectGuard guard;
+      guard.actor = s.model.actors.size();
+      const std::string link = text(require(k, "link", "keep_aspect"), "keep_aspect link");
+      const auto li = actor.kinematics->link_index(link);
+      if (!li) fail(k["link"], "actor '" + actor.name + "' has no link '" + link + "'");
+      guard.chain.link = *li;
+      if (k["point"]) {
+        const auto x = numbers(k["point"], 3, "keep_aspect point");
+        guard.chain.point = Eigen::Vector3d(x[0], x[1], x[2]);
+      }
+      if (k["axis"]) {
+        const auto x = numbers(k["axis"], 3, "keep_aspect axis");
+        const Eigen::Vector3d axis(x[0], x[1], x[2]);
+        if (!(axis.norm() > 0)) fail(k["axis"], "keep_aspect axis must not be zero");
+        guard.chain.link_axis = axis.normalized();
+      }
+      const YAML::Node dofs = require(k, "dofs", "keep_aspect");
+      if (!dofs.IsSequence()) fail(dofs, "keep_aspect dofs must be a list of joints");
+      for (const auto& dn : dofs) {
+        const std::string name = text(dn, "keep_aspect dof");
+        const auto di = actor.dof_index(name);
+        if (!di || *di < actor.root_dof_count())
+          fail(dn, "keep_aspect: '" + name + "' is not a joint of actor '" + actor.name + "'");
+        guard.dofs.push_back(*di);
+      }
+      s.aspect_guards.push_back(std::move(guard));
+    }
+    if (const auto sp = a["support"]) {
+      only_keys(sp, {"links", "tolerance"}, "support");
+      if (!actor.kinematics) fail(sp, "support needs an actor with a urdf (links to stand on)");
+      SupportSpec spec;
+      spec.actor = actor.name;
+      const YAML::Node links = require(sp, "links", "support");
+      if (!links.IsSequence() || links.size() == 0)
+        fail(links, "support links must be a non-empty list of links (the feet, or the knees)");
+      for (const auto& ln : links) {
+        const std::string link = text(ln, "support link");
+        if (!actor.kinematics->link_index(link))
+          fail(ln, "support: actor '" + actor.name + "' has no link '" + link + "'");
+        bool has_body = false;
+        for (const auto& b : s.model.bodies)
+          has_body = has_body || (b.actor == actor.name && b.link == link);
+        if (!has_body)
+          fail(ln, "support: link '" + link + "' of actor '" + actor.name +
+                       "' has no collision shape to stand on");
+        spec.links.push_back(link);
+      }
+      if (sp["tolerance"]) spec.tolerance = positive(sp["tolerance"], "support tolerance");
+      s.supports.push_back(std::move(spec));
+    }
+    s.model.actors.push_back(std::move(actor));
+    s.start.push_back(std::move(q));
+  }
+
+  std::string source_;
+  std::filesystem::path base_dir_;
+  const std::map<std::string, std::string>* embedded_;  // the files of a built-in scenario
+  double angle_ = std::numbers::pi / 180.0;             // scenario angles are in degrees by default
+};
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& yaml_text, const std::string& source,
+                        const std::filesystem::path& base_dir) {
+  return Parser(source, base_dir).parse(yaml_text);
+}
+
+Scenario builtin_scenario(std::string_view name) {
+  const auto& all = builtin_scenarios();
+  const auto it = all.find(std::string(name));
+  if (it == all.end()) {
+    std::string names;
+    for (const auto& [n, text] : all) names += (names.empty() ? "" : ", ") + n;
+    throw ScenarioError("no built-in scenario '" + std::string(name) + "' (there are: " + names +
+                        ")");
+  }
+  return Parser("<built-in " + it->first + ">", ".", &builtin_files()).parse(it->second);
+}
+
+Scenario load_scenario(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ScenarioError(file.string() + ": cannot open the scenario file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), file.string(), file.parent_path());
+}
+
+}  // namespace dmu

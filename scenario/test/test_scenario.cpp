@@ -1,0 +1,123 @@
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "dmu/scenario/scenario.hpp"
+
+namespace dmu {
+namespace {
+
+const char* kMinimal = R"(name: t
+delta_pos: 0.1
+delta_or: 5
+actors:
+  - name: m
+    dofs:
+      - {name: x, type: translational, lower: -1, upper: 1}
+      - {name: theta, type: rotational, lower: -90, upper: 90}
+    start: {x: 0.5, theta: 45}
+targets:
+  - {name: g, position: [1, 0]}
+goal: {actor: m, target: g, tolerance: 0.05}
+agents:
+  - {id: a, kind: attraction, actor: m, dofs: [x], rate: 3, params: {target: g}}
+)";
+
+std::string with(const std::string& from, const std::string& to) {
+  std::string s = kMinimal;
+  const auto pos = s.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return s.replace(pos, from.size(), to);
+}
+
+void expect_error(const std::string& text, const std::string& message_part) {
+  try {
+    parse_scenario(text, "bad.yaml");
+    FAIL() << "accepted; expected an error containing '" << message_part << "'";
+  } catch (const ScenarioError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("bad.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find(message_part), std::string::npos) << what;
+  }
+}
+
+TEST(Scenario, ParsesUnitsDefaultsAndAgents) {
+  const Scenario s = parse_scenario(kMinimal, "t.yaml");
+  EXPECT_EQ(s.name, "t");
+  EXPECT_EQ(s.mode, Mode::Lockstep);
+  EXPECT_DOUBLE_EQ(s.delta_or, 5 * std::numbers::pi / 180);
+  ASSERT_EQ(s.model.actors.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.model.actors[0].dofs[1].upper, std::numbers::pi / 2);
+  EXPECT_DOUBLE_EQ(s.start[0][1], std::numbers::pi / 4);
+  ASSERT_EQ(s.agents.size(), 1u);
+  EXPECT_EQ(s.agents[0].rate, 3u);
+  EXPECT_NE(s.agents[0].params.find("target"), std::string::npos);
+  ASSERT_TRUE(s.goal);
+  EXPECT_DOUBLE_EQ(s.goal->tolerance, 0.05);
+}
+
+// A target may name the static body it lies on; an unknown body, or an actor's, is refused.
+TEST(Scenario, ATargetNamesTheStaticBodyItLiesOn) {
+  const std::string with_env =
+      with("targets:\n", "environment:\n  - {name: table, box: {size: [1, 1, 0.1]}}\ntargets:\n");
+  const std::string text = with_env;
+  std::string on = text;
+  on.replace(on.find("position: [1, 0]}"), 17, "position: [1, 0], body: table}");
+  const Scenario s = parse_scenario(on, "t.yaml");
+  EXPECT_EQ(s.model.targets[0].body, "table");
+  EXPECT_EQ(parse_scenario(text, "t.yaml").model.targets[0].body, "");
+  std::string unknown = text;
+  unknown.replace(unknown.find("position: [1, 0]}"), 17, "position: [1, 0], body: chair}");
+  expect_error(unknown, "no body of the environment");
+  std::string carried = text;
+  carried.replace(carried.find("    start: {x: 0.5"), 0,
+                  "    geometry:\n      - {name: tray, box: {size: [0.1, 0.1, 0.1]}}\n");
+  carried.replace(carried.find("position: [1, 0]}"), 17, "position: [1, 0], body: tray}");
+  expect_error(carried, "no body of the environment");
+}
+
+TEST(Scenario, BuiltInScenarioIsValid) {
+  const Scenario s = builtin_scenario("planar-mobile");
+  EXPECT_EQ(s.name, "planar-mobile");
+  EXPECT_EQ(s.agents.size(), 2u);
+  EXPECT_TRUE(s.goal);
+}
+
+TEST(Scenario, ErrorsNameTheFileTheLineAndTheFix) {
+  expect_error("name: [", "YAML syntax error");
+  expect_error(with("delta_pos: 0.1", "delta_pso: 0.1"), "unknown key 'delta_pso'");
+  expect_error(with("delta_pos: 0.1\n", ""), "needs 'delta_pos'");
+  expect_error(with("delta_pos: 0.1", "delta_pos: .nan"), "must be finite");
+  expect_error(with("delta_pos: 0.1", "delta_pos: -2"), "must be > 0");
+  expect_error(with("delta_pos: 0.1", "delta_pos: fast"), "must be a number");
+  expect_error(with("name: t", "name: t\nmode: batch"), "mode must be 'lockstep' or 'realtime'");
+  expect_error(with("start: {x: 0.5", "start: {x: 5"), "outside its limits");
+  expect_error(with("start: {x: 0.5", "start: {q: 5"), "unknown DOF 'q'");
+  expect_error(with("type: translational", "type: prismatic"), "translational' or 'rotational");
+  expect_error(with("lower: -1, upper: 1", "lower: 1, upper: -1"), "lower must be < upper");
+  expect_error(with("dofs: [x]", "dofs: [z]"), "has no DOF 'z'");
+  expect_error(with("actor: m, dofs", "actor: n, dofs"), "unknown actor 'n'");
+  expect_error(with("rate: 3", "rate: 0"), "whole number >= 1");
+  expect_error(with("rate: 3", "rate: 1.5"), "whole number >= 1");
+  expect_error(with("target: g, tolerance", "target: h, tolerance"), "unknown target 'h'");
+  expect_error(with("position: [1, 0]", "position: [1]"), "must be [x, y] or [x, y, z]");
+  expect_error(with("  - {id: a,", "  - {id: a, kind: x, actor: m, dofs: [x]}\n  - {id: a,"),
+               "two agents have the id 'a'");
+  expect_error(with("id: a,", "id: 'a;b',"), "letters, digits");
+}
+
+TEST(Scenario, ErrorCarriesLineNumber) {
+  try {
+    parse_scenario(with("rate: 3", "rate: -3"), "bad.yaml");
+    FAIL();
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.yaml:14:"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Scenario, MissingFileIsAClearError) {
+  EXPECT_THROW(load_scenario("/nonexistent/scenario.yaml"), ScenarioError);
+}
+
+}  // namespace
+}  // namespace dmu
