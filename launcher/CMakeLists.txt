@@ -3,7 +3,7 @@
 add_library(dmu_launch STATIC src/session.cpp src/supervisor.cpp src/posix_system.cpp)
 add_library(dmu::launch ALIAS dmu_launch)
 target_include_directories(dmu_launch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dmu_launch PRIVATE yaml-cpp dmu::warnings)
+target_link_libraries(dmu_launch PRIVATE dmu::common yaml-cpp dmu::warnings)
 
 # The build tree's root as seen from dmu-launch's folder: how `run: [dmu-agent, ...]` finds the
 # dmu-agent of the same build.

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "dmu/agents/registry.hpp"
+#include "dmu/common/yaml_fields.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/orientation.hpp"
@@ -23,99 +24,30 @@ std::string_view to_string(Mode m) {
 
 namespace {
 
-class Parser {
+class Parser : public common::YamlFields {
  public:
   Parser(std::string source, std::filesystem::path base_dir,
          const std::map<std::string, std::string>* embedded = nullptr)
-      : source_(std::move(source)), base_dir_(std::move(base_dir)), embedded_(embedded) {}
+      : YamlFields(std::move(source)), base_dir_(std::move(base_dir)), embedded_(embedded) {}
 
-  [[noreturn]] void fail(const YAML::Node& node, const std::string& what) const {
-    std::ostringstream os;
-    os << source_;
-    if (node.IsDefined() && node.Mark().line >= 0)
-      os << ":" << node.Mark().line + 1 << ":" << node.Mark().column + 1;
-    os << ": " << what;
-    throw ScenarioError(os.str());
-  }
-
-  void only_keys(const YAML::Node& map, const std::set<std::string>& allowed,
-                 const std::string& where) const {
-    if (!map.IsMap()) fail(map, where + " must be a mapping");
-    for (const auto& kv : map) {
-      const auto key = kv.first.as<std::string>();
-      if (!allowed.contains(key)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        fail(kv.first, "unknown key '" + key + "' in " + where + " (allowed: " + list + ")");
-      }
-    }
-  }
-
-  const YAML::Node require(const YAML::Node& map, const std::string& key,
-                           const std::string& where) const {
-    const YAML::Node n = map[key];
-    if (!n.IsDefined() || n.IsNull()) fail(map, where + " needs '" + key + "'");
-    return n;
-  }
-
-  double number(const YAML::Node& n, const std::string& what) const {
-    if (!n.IsScalar()) fail(n, what + " must be a number");
-    double v = 0.0;
-    try {
-      v = n.as<double>();
-    } catch (const YAML::Exception&) {
-      fail(n, what + " must be a number, not '" + n.Scalar() + "'");
-    }
-    if (!std::isfinite(v)) fail(n, what + " must be finite");
-    return v;
-  }
-
-  double positive(const YAML::Node& n, const std::string& what) const {
-    const double v = number(n, what);
-    if (v <= 0.0) fail(n, what + " must be > 0");
-    return v;
-  }
-
-  std::uint64_t count(const YAML::Node& n, const std::string& what, std::uint64_t min) const {
-    const double v = number(n, what);
-    if (v < static_cast<double>(min) || v != std::floor(v) || v > 1e15)
-      fail(n, what + " must be a whole number >= " + std::to_string(min));
-    return static_cast<std::uint64_t>(v);
-  }
-
+  // Names and texts of a scenario end up in file names, CSV headers and log lines.
   std::string text(const YAML::Node& n, const std::string& what) const {
-    if (!n.IsScalar()) fail(n, what + " must be a string");
-    auto s = n.as<std::string>();
-    if (s.empty()) fail(n, what + " must not be empty");
-    if (s.size() > 128) fail(n, what + " is longer than 128 characters");
-    return s;
+    return YamlFields::text(n, what, 128);
   }
-
-  // Names end up in file names, CSV headers and log lines: keep them plain.
   std::string identifier(const YAML::Node& n, const std::string& what) const {
-    auto s = text(n, what);
-    for (char ch : s)
-      if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
-        fail(n, what + " '" + s + "' may hold only letters, digits, '_', '-' and '.'");
-    return s;
-  }
-
-  bool flag(const YAML::Node& n, const std::string& what) const {
-    try {
-      return n.as<bool>();
-    } catch (const YAML::Exception&) {
-      fail(n, what + " must be true or false");
-    }
+    return YamlFields::identifier(n, what, 128);
   }
 
   Scenario parse(const std::string& yaml_text) {
-    YAML::Node root;
     try {
-      root = YAML::Load(yaml_text);
-    } catch (const YAML::ParserException& e) {
-      throw ScenarioError(source_ + ":" + std::to_string(e.mark.line + 1) + ":" +
-                          std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+      return parse_document(yaml_text);
+    } catch (const common::YamlError& e) {
+      throw ScenarioError(e.what());
     }
+  }
+
+  Scenario parse_document(const std::string& yaml_text) {
+    const YAML::Node root = load(yaml_text);
     if (!root.IsMap()) fail(root, "a scenario must be a YAML mapping");
     only_keys(root,
               {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period",
@@ -123,7 +55,7 @@ class Parser {
                "environment", "task", "waypoints", "allow_path_collisions", "path_resolution"},
               "the scenario");
     Scenario s;
-    s.source = source_;
+    s.source = source();
     s.name = identifier(require(root, "name", "the scenario"), "name");
 
     if (root["angle_unit"]) {
@@ -296,6 +228,7 @@ class Parser {
       }
       if (const auto c = t["comfort"]) {
         if (!c.IsMap()) fail(c, "task comfort must map joint names to [lower, upper]");
+        unique_keys(c, "task comfort");
         for (const auto& kv : c) {
           ComfortRange r;
           r.joint = text(kv.first, "task comfort joint");
@@ -413,6 +346,7 @@ class Parser {
       if (a["paused"]) spec.paused = flag(a["paused"], "paused");
       if (a["params"]) {
         if (!a["params"].IsMap()) fail(a["params"], "params must be a mapping");
+        unique_keys(a["params"], "params of agent '" + spec.id + "'");
         YAML::Emitter out;
         out << YAML::Flow << a["params"];
         spec.params = out.c_str();
@@ -453,15 +387,6 @@ class Parser {
            "agent '" + spec.id + "' (" + spec.kind + "): " + problem->message);
   }
 
-  std::vector<double> numbers(const YAML::Node& n, std::size_t count,
-                              const std::string& what) const {
-    if (!n.IsSequence() || n.size() != count)
-      fail(n, what + " must be a list of " + std::to_string(count) + " numbers");
-    std::vector<double> v;
-    for (const auto& x : n) v.push_back(number(x, what));
-    return v;
-  }
-
   int segments(const YAML::Node& shape, const std::string& what) const {
     if (!shape["segments"]) return 32;
     return static_cast<int>(count(shape["segments"], what + " segments", 3));
@@ -493,7 +418,7 @@ class Parser {
     for (const char* k : {"box", "sphere", "cylinder", "capsule", "mesh"}) shapes += b[k] ? 1 : 0;
     if (shapes != 1) fail(b, where + " needs exactly one of box, sphere, cylinder, capsule, mesh");
     Mesh mesh;
-    std::string source = source_ + ": " + where;
+    std::string source = this->source() + ": " + where;
     try {
       if (const YAML::Node n = b["box"]) {
         only_keys(n, {"size"}, where + " box");
@@ -681,6 +606,7 @@ class Parser {
     }
     if (const auto start = a["start"]) {
       if (!start.IsMap()) fail(start, "start must map DOF names to values");
+      unique_keys(start, "start of actor '" + actor.name + "'");
       for (const auto& kv : start) {
         const auto name = kv.first.as<std::string>();
         const auto di = actor.dof_index(name);
@@ -759,7 +685,6 @@ class Parser {
     s.start.push_back(std::move(q));
   }
 
-  std::string source_;
   std::filesystem::path base_dir_;
   const std::map<std::string, std::string>* embedded_;  // the files of a built-in scenario
   double angle_ = std::numbers::pi / 180.0;             // scenario angles are in degrees by default

@@ -4,11 +4,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cctype>
-#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <set>
-#include <sstream>
+
+#include "dmu/common/yaml_fields.hpp"
 
 namespace dmu::launch {
 
@@ -30,91 +30,25 @@ constexpr int kMaxDomain = 232;         // what --domain of every executable acc
 constexpr double kMaxBackoff = 3600.0;  // s; beyond an hour a restart is no longer a restart
 constexpr double kMaxRestarts = 1e6;
 
-class Parser {
+class Parser : public common::YamlFields {
  public:
   Parser(std::string source, std::filesystem::path base_dir)
-      : source_(std::move(source)), base_dir_(std::move(base_dir)) {}
+      : YamlFields(std::move(source)), base_dir_(std::move(base_dir)) {}
 
-  std::string where(const YAML::Node& node) const {
-    std::ostringstream os;
-    os << source_;
-    if (node.IsDefined() && node.Mark().line >= 0)
-      os << ":" << node.Mark().line + 1 << ":" << node.Mark().column + 1;
-    return os.str();
-  }
-
-  [[noreturn]] void fail(const YAML::Node& node, const std::string& what) const {
-    throw SessionError(where(node) + ": " + what);
-  }
-
-  // yaml-cpp keeps both entries of a key written twice and finds only the first: the second
-  // would be ignored without a word.
-  void only_keys(const YAML::Node& map, const std::set<std::string>& allowed,
-                 const std::string& what) const {
-    if (!map.IsMap()) fail(map, what + " must be a mapping");
-    std::set<std::string> seen;
-    for (const auto& kv : map) {
-      if (!kv.first.IsScalar()) fail(kv.first, "a key in " + what + " must be a plain name");
-      const auto key = kv.first.Scalar();
-      if (!allowed.contains(key)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        fail(kv.first, "unknown key '" + key + "' in " + what + " (allowed: " + list + ")");
-      }
-      if (!seen.insert(key).second)
-        fail(kv.first, "'" + key + "' is given twice in " + what + "; keep one");
-    }
-  }
-
-  YAML::Node require(const YAML::Node& map, const std::string& key, const std::string& what,
-                     const std::string& hint = "") const {
-    const YAML::Node n = map[key];
-    if (!n.IsDefined() || n.IsNull())
-      fail(map, what + " needs '" + key + "'" + (hint.empty() ? "" : ": " + hint));
-    return n;
-  }
-
-  // Non-finite values are refused before any range check: NaN passes every comparison.
-  double number(const YAML::Node& n, const std::string& what) const {
-    if (!n.IsScalar()) fail(n, what + " must be a number");
-    double v = 0.0;
-    try {
-      v = n.as<double>();
-    } catch (const YAML::Exception&) {
-      fail(n, what + " must be a number, not '" + n.Scalar() + "'");
-    }
-    if (!std::isfinite(v)) fail(n, what + " must be a finite number, not '" + n.Scalar() + "'");
-    return v;
-  }
-
-  long long whole(const YAML::Node& n, const std::string& what, double min, double max) const {
-    const double v = number(n, what);
-    if (v != std::floor(v) || v < min || v > max) {
-      std::ostringstream os;
-      os << what << " must be a whole number from " << min << " to " << max << ", not '"
-         << n.Scalar() << "'";
-      fail(n, os.str());
-    }
-    return static_cast<long long>(v);
-  }
-
-  std::string text(const YAML::Node& n, const std::string& what) const {
-    if (!n.IsScalar()) fail(n, what + " must be a string");
-    const auto& s = n.Scalar();
-    if (s.empty()) fail(n, what + " must not be empty");
-    return s;
-  }
-
-  // Names become log file names and columns of the status table: keep them plain.
+  // Names become log file names and columns of the status table: keep them plain and short.
   std::string identifier(const YAML::Node& n, const std::string& what) const {
-    auto s = text(n, what);
-    if (s.size() > 64) fail(n, what + " '" + s + "' is longer than 64 characters");
+    auto s = YamlFields::identifier(n, what, 64);
     if (!std::isalnum(static_cast<unsigned char>(s[0])))
       fail(n, what + " '" + s + "' must start with a letter or a digit");
-    for (char ch : s)
-      if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
-        fail(n, what + " '" + s + "' may hold only letters, digits, '_', '-' and '.'");
     return s;
+  }
+
+  Session parse(const std::string& yaml_text) {
+    try {
+      return parse_document(yaml_text);
+    } catch (const common::YamlError& e) {
+      throw SessionError(e.what());
+    }
   }
 
   std::vector<std::string> words(const YAML::Node& n, const std::string& what) const {
@@ -175,19 +109,13 @@ class Parser {
     return r;
   }
 
-  Session parse(const std::string& yaml_text) {
-    YAML::Node root;
-    try {
-      root = YAML::Load(yaml_text);
-    } catch (const YAML::ParserException& e) {
-      throw SessionError(source_ + ":" + std::to_string(e.mark.line + 1) + ":" +
-                         std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
-    }
+  Session parse_document(const std::string& yaml_text) {
+    const YAML::Node root = load(yaml_text);
     if (!root.IsMap()) fail(root, "a session file must be a YAML mapping (name:, processes:, ...)");
     only_keys(root, {"name", "domain", "profile", "hosts", "processes", "stop_when"},
               "the session");
     Session s;
-    s.source = source_;
+    s.source = source();
     s.base_dir = base_dir_;
     s.name = identifier(require(root, "name", "the session"), "the session's name");
     if (const auto d = root["domain"])
@@ -267,7 +195,6 @@ class Parser {
   }
 
  private:
-  std::string source_;
   std::filesystem::path base_dir_;
 };
 

@@ -106,7 +106,7 @@ TEST(SessionFile, SyntaxAndShape) {
   EXPECT_ERROR(kMinimal + "restarts: 3\n",
                "s.yaml:5:1: unknown key 'restarts' in the session (allowed: domain, hosts, "
                "name, processes, profile, stop_when)");
-  EXPECT_ERROR("name: s\nname: t\n", "s.yaml:2:1: 'name' is given twice in the session; keep one");
+  EXPECT_ERROR("name: s\nname: t\n", "s.yaml:2:1: 'name' is given twice in the session (first at line 1); keep one");
   EXPECT_ERROR("processes: []\n", "s.yaml:1:1: the session needs 'name'");
   EXPECT_ERROR("name: a b\n", "s.yaml:1:7: the session's name 'a b' may hold only letters");
   EXPECT_ERROR("name: _s\n", "s.yaml:1:7: the session's name '_s' must start with a letter");

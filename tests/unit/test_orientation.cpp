@@ -418,7 +418,7 @@ agents:
   EXPECT_NE(error(with("orientation: [0, 45]")).find("must be [roll, pitch, yaw]"),
             std::string::npos);
   EXPECT_NE(error(with("orientation: [0, 0, 400]")).find("within one turn"), std::string::npos);
-  EXPECT_NE(error(with("orientation: [0, 0, .nan]")).find("must be finite"), std::string::npos);
+  EXPECT_NE(error(with("orientation: [0, 0, .nan]")).find("must be a finite number"), std::string::npos);
   EXPECT_NE(error(with("orientation: [10, 0, 0]"))
                 .find("has an orientation the goal actor cannot take: actor 'mobile' has no root "
                       "DOF roll"),

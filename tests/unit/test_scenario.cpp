@@ -83,11 +83,30 @@ TEST(Scenario, BuiltInScenarioIsValid) {
   EXPECT_TRUE(s.goal);
 }
 
+// yaml-cpp keeps both entries of a key written twice and finds only the first: the second
+// would be ignored without a word, so a scenario saying delta_pos twice is refused with both
+// lines, in the fixed mappings and in the free ones (start values, an agent's params).
+TEST(Scenario, AKeyGivenTwiceIsRefusedWithBothLines) {
+  expect_error(with("delta_or: 5\n", "delta_or: 5\ndelta_pos: 0.2\n"),
+               "bad.yaml:4:1: 'delta_pos' is given twice in the scenario (first at line 2); "
+               "keep one");
+  expect_error(with("lower: -1, upper: 1}", "lower: -1, upper: 1, lower: -2}"),
+               "bad.yaml:7:61: 'lower' is given twice in a DOF (first at line 7)");
+  expect_error(with("start: {x: 0.5, theta: 45}", "start: {x: 0.5, theta: 45, x: 0.2}"),
+               "'x' is given twice in start of actor 'm' (first at line 9)");
+  expect_error(with("params: {target: g}", "params: {target: g, target: h}"),
+               "'target' is given twice in params of agent 'a' (first at line 14)");
+  expect_error(with("goal: {actor: m,", "goal: {actor: m, actor: m,"),
+               "'actor' is given twice in goal");
+  // The same key in two different mappings is no repetition.
+  EXPECT_NO_THROW(parse_scenario(kMinimal, "t.yaml"));
+}
+
 TEST(Scenario, ErrorsNameTheFileTheLineAndTheFix) {
   expect_error("name: [", "YAML syntax error");
   expect_error(with("delta_pos: 0.1", "delta_pso: 0.1"), "unknown key 'delta_pso'");
   expect_error(with("delta_pos: 0.1\n", ""), "needs 'delta_pos'");
-  expect_error(with("delta_pos: 0.1", "delta_pos: .nan"), "must be finite");
+  expect_error(with("delta_pos: 0.1", "delta_pos: .nan"), "must be a finite number");
   expect_error(with("delta_pos: 0.1", "delta_pos: -2"), "must be > 0");
   expect_error(with("delta_pos: 0.1", "delta_pos: fast"), "must be a number");
   expect_error(with("name: t", "name: t\nmode: batch"), "mode must be 'lockstep' or 'realtime'");
