@@ -29,7 +29,7 @@ add_executable(dmu_unit_tests
   unit/test_orientation.cpp
   unit/test_ompl_import.cpp)
 target_link_libraries(dmu_unit_tests PRIVATE dmu::agent_kinds dmu::core dmu::control
-  GTest::gtest_main dmu::warnings)
+  nlohmann_json::nlohmann_json GTest::gtest_main dmu::warnings)
 target_include_directories(dmu_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
 target_compile_definitions(dmu_unit_tests PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"

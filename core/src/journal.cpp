@@ -8,7 +8,9 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <ranges>
 
+#include "dmu/common/json_text.hpp"
 #include "dmu/core/trajectory_csv.hpp"
 
 namespace dmu {
@@ -331,64 +333,30 @@ std::vector<double> column_doubles(sqlite3_stmt* st, int i, const std::filesyste
   return out;
 }
 
-void append_json_string(std::string& out, std::string_view s) {
-  out += '"';
-  for (const char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (u < 0x20) {
-      static constexpr char hex[] = "0123456789abcdef";
-      out += "\\u00";
-      out += hex[u >> 4];
-      out += hex[u & 0xf];
-    } else {
-      out += c;
-    }
-  }
-  out += '"';
+// The lists of names a row holds (the agents that contributed, a command's DOFs, the names of
+// a contribution's deltas and diagnostics): a JSON array of strings, ["a","b"].
+template <typename Names>
+std::string names_text(const Names& names) {
+  common::Json list = common::Json::array();
+  for (const auto& name : names) list.push_back(name);
+  return common::json_line(list);
 }
 
-// Reads back what append_json_string wrote, as a JSON array: ["a","b"].
 std::vector<std::string> parse_json_strings(std::string_view s, const std::filesystem::path& file) {
-  auto bad = [&] { return Corrupt(file, "a list of names that is not a JSON array of strings"); };
-  std::vector<std::string> out;
-  std::size_t i = 0;
-  if (s.size() < 2 || s[i++] != '[') throw bad();
-  if (s[i] == ']') return out;
-  while (true) {
-    if (i >= s.size() || s[i++] != '"') throw bad();
-    std::string name;
-    while (true) {
-      if (i >= s.size()) throw bad();
-      const char c = s[i++];
-      if (c == '"') break;
-      if (c != '\\') {
-        name += c;
-        continue;
-      }
-      if (i >= s.size()) throw bad();
-      const char e = s[i++];
-      if (e == '"' || e == '\\' || e == '/') {
-        name += e;
-      } else if (e == 'u' && i + 4 <= s.size() && s.substr(i, 2) == "00") {
-        unsigned v = 0;
-        const auto r = std::from_chars(s.data() + i + 2, s.data() + i + 4, v, 16);
-        if (r.ptr != s.data() + i + 4) throw bad();
-        name += static_cast<char>(v);
-        i += 4;
-      } else {
-        throw bad();
-      }
-    }
-    out.push_back(std::move(name));
-    if (i >= s.size()) throw bad();
-    const char sep = s[i++];
-    if (sep == ']') break;
-    if (sep != ',') throw bad();
+  const Corrupt bad(file, "a list of names that is not a JSON array of strings");
+  common::Json list;
+  try {
+    list = common::Json::parse(s);
+  } catch (const common::Json::exception&) {
+    throw bad;
   }
-  if (i != s.size()) throw bad();
+  if (!list.is_array()) throw bad;
+  std::vector<std::string> out;
+  out.reserve(list.size());
+  for (const auto& name : list) {
+    if (!name.is_string()) throw bad;
+    out.push_back(name.get<std::string>());
+  }
   return out;
 }
 
@@ -661,7 +629,6 @@ struct Journal::Impl {
   bool ended = false;
   std::optional<std::uint64_t> last_tick;
   std::size_t dof_total = 0;
-  std::vector<std::string> agent_json;  // each agent id as a JSON string
   // What the rows of the last committed tick say.
   std::vector<AgentSetting> settings;
   std::uint64_t settings_tick = 0;
@@ -717,11 +684,6 @@ struct Journal::Impl {
                   "UPDATE session SET ended_unix_ns = ?1, result = ?2, exit_code = ?3, "
                   "end_tick = ?4");
     for (const auto& actor : session.actors) dof_total += actor.dofs.size();
-    for (const auto& agent : session.agents) {
-      std::string j;
-      append_json_string(j, agent.id);
-      agent_json.push_back(std::move(j));
-    }
   }
 
   void ensure_transaction() {
@@ -775,15 +737,9 @@ struct Journal::Impl {
 
   void names_json(std::string& out, const std::vector<std::pair<std::string, double>>& named,
                   std::string& values) {
-    out.clear();
     values.clear();
-    out += '[';
-    for (std::size_t k = 0; k < named.size(); ++k) {
-      if (k) out += ',';
-      append_json_string(out, named[k].first);
-      append_double(values, named[k].second);
-    }
-    out += ']';
+    for (const auto& entry : named) append_double(values, entry.second);
+    out = names_text(named | std::views::keys);
   }
 };
 
@@ -972,13 +928,7 @@ void Journal::record_control(const ControlData& c, std::uint64_t tick, bool appl
     bind_double(s, 8, c.delta_or);
     bind_text(s, 9, c.actor);
     bind_text(s, 10, c.target);
-    j.json.clear();
-    j.json += '[';
-    for (std::size_t k = 0; k < c.dofs.size(); ++k) {
-      if (k) j.json += ',';
-      append_json_string(j.json, c.dofs[k]);
-    }
-    j.json += ']';
+    j.json = names_text(c.dofs);
     bind_text(s, 11, j.json);
     j.blob.clear();
     for (double v : c.values) append_double(j.blob, v);
@@ -1101,13 +1051,9 @@ void Journal::commit_tick(const StateData& state, const std::vector<AgentSpec>& 
     bind_u64(s, 5, state.moves);
     bind_u64(s, 6, state.resets);
     bind(s, 7, state.running ? 1 : 0);
-    j.json.clear();
-    j.json += '[';
-    for (std::size_t k = 0; k < contributors.size(); ++k) {
-      if (k) j.json += ',';
-      j.json += j.agent_json[contributors[k]];
-    }
-    j.json += ']';
+    j.json = names_text(contributors | std::views::transform([&](std::size_t k) -> const auto& {
+                          return j.session.agents[k].id;
+                        }));
     bind_text(s, 8, j.json);
     bind_u64(s, 9, settings_tick);
     bind_u64(s, 10, waypoints_tick);

@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <numbers>
@@ -11,6 +10,7 @@
 #include <system_error>
 
 #include "dmu/common/html_text.hpp"
+#include "dmu/common/json_text.hpp"
 #include "dmu/common/number_text.hpp"
 #include "dmu/core/kinematics.hpp"
 
@@ -56,131 +56,14 @@ using common::html_escape;
 
 // --- JSON -------------------------------------------------------------------------------
 
-std::string json_string(std::string_view text) {
-  std::string out = "\"";
-  for (unsigned char c : text) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-          out += buf;
-        } else {
-          out += static_cast<char>(c);  // UTF-8 passes through
-        }
-    }
-  }
-  return out + "\"";
+// JSON has no NaN or infinity: a figure that is not finite, or not there, is null.
+using common::Json;
+using common::json_number;
+
+// An optional count, or null.
+Json json_count(std::optional<std::uint64_t> v) {
+  return v ? Json(*v) : Json(nullptr);
 }
-
-// A minimal JSON writer: containers, keys and scalars, commas and indentation handled here so
-// that the report code reads as its structure. JSON has no NaN or infinity: those are null.
-class JsonWriter {
- public:
-  void begin_object() { open('{'); }
-  void end_object() { close('}'); }
-  void begin_array() { open('['); }
-  // A short array of scalars on one line: [lower, upper].
-  void begin_inline_array() {
-    open('[');
-    inline_depth_ = empty_.size();
-  }
-  void end_array() { close(']'); }
-  void key(std::string_view k) {
-    separate();
-    text_ += json_string(k);
-    text_ += ": ";
-    after_key_ = true;
-  }
-  void number(double v) { scalar(std::isfinite(v) ? shortest(v) : "null"); }
-  void number(std::optional<double> v) { v ? number(*v) : null(); }
-  void integer(std::int64_t v) { scalar(std::to_string(v)); }
-  void boolean(bool v) { scalar(v ? "true" : "false"); }
-  void string(std::string_view v) { scalar(json_string(v)); }
-  void null() { scalar("null"); }
-
-  void field(std::string_view k, double v) {
-    key(k);
-    number(v);
-  }
-  void field(std::string_view k, std::optional<double> v) {
-    key(k);
-    number(v);
-  }
-  void field(std::string_view k, bool v) {
-    key(k);
-    boolean(v);
-  }
-  void field(std::string_view k, std::string_view v) {
-    key(k);
-    string(v);
-  }
-  // Without it a string literal would pick the bool overload.
-  void field(std::string_view k, const char* v) { field(k, std::string_view(v)); }
-  void integer_field(std::string_view k, std::int64_t v) {
-    key(k);
-    integer(v);
-  }
-
-  std::string finish() { return std::move(text_) + "\n"; }
-
- private:
-  void separate() {
-    if (after_key_) {
-      after_key_ = false;
-      return;
-    }
-    if (empty_.empty()) return;
-    const bool first = empty_.back();
-    empty_.back() = false;
-    if (!first) text_ += ',';
-    if (inline_depth_ == 0)
-      newline();
-    else if (!first)
-      text_ += ' ';
-  }
-  void newline() {
-    text_ += '\n';
-    text_.append(2 * empty_.size(), ' ');
-  }
-  void scalar(std::string_view v) {
-    separate();
-    text_ += v;
-  }
-  void open(char c) {
-    separate();
-    text_ += c;
-    empty_.push_back(true);
-  }
-  void close(char c) {
-    const bool empty = empty_.back();
-    const bool was_inline = inline_depth_ == empty_.size();
-    empty_.pop_back();
-    if (!empty && !was_inline) newline();
-    if (was_inline) inline_depth_ = 0;
-    text_ += c;
-  }
-
-  std::string text_;
-  std::vector<bool> empty_;       // per open container: nothing written into it yet
-  std::size_t inline_depth_ = 0;  // the depth of the open one-line array, 0 for none
-  bool after_key_ = false;
-};
 
 // --- files ------------------------------------------------------------------------------
 
@@ -513,60 +396,47 @@ std::string dof_unit_suffix(const Dof& dof) {
 }
 
 // An actor's DOFs by name, the unit in the key: x_m, theta_deg, head_flexion_deg.
-void configuration_json(JsonWriter& j, const Actor& actor, const std::vector<double>& q) {
-  j.begin_object();
+Json configuration_json(const Actor& actor, const std::vector<double>& q) {
+  Json j = Json::object();
   for (std::size_t d = 0; d < actor.dofs.size(); ++d)
-    j.field(actor.dofs[d].name + dof_unit_suffix(actor.dofs[d]),
-            dof_file_value(actor.dofs[d], q[d]));
-  j.end_object();
+    j[actor.dofs[d].name + dof_unit_suffix(actor.dofs[d])] =
+        json_number(dof_file_value(actor.dofs[d], q[d]));
+  return j;
+}
+
+// Two names, or none.
+Json name_pair(bool given, const std::string& a, const std::string& b) {
+  return given ? Json::array({a, b}) : Json::array();
 }
 
 // The whole path's judgement (path_check.hpp), as report.json gives it.
-void path_json(JsonWriter& j, const Scenario& scenario, const PathReport& p) {
-  j.key("path");
-  j.begin_object();
-  j.field("collision_free", p.collision_free());
-  j.integer_field("colliding_ticks", static_cast<std::int64_t>(p.colliding_ticks));
-  j.key("first_collision_tick");
-  p.first_collision ? j.integer(static_cast<std::int64_t>(*p.first_collision)) : j.null();
-  j.key("last_collision_tick");
-  p.last_collision ? j.integer(static_cast<std::int64_t>(*p.last_collision)) : j.null();
-  j.field("deepest_m", p.deepest);
-  j.key("bodies");
-  j.begin_inline_array();
-  if (p.first_collision) {
-    j.string(p.deepest_body_a);
-    j.string(p.deepest_body_b);
-  }
-  j.end_array();
-  j.field("min_clearance_m", p.min_clearance);
-  j.key("min_clearance_tick");
-  p.min_clearance ? j.integer(static_cast<std::int64_t>(p.min_clearance_tick)) : j.null();
-  j.key("min_clearance_bodies");
-  j.begin_inline_array();
-  if (p.min_clearance) {
-    j.string(p.clearance_body_a);
-    j.string(p.clearance_body_b);
-  }
-  j.end_array();
-  j.integer_field("ticks_judged", static_cast<std::int64_t>(p.ticks));
-  j.integer_field("evaluations", static_cast<std::int64_t>(p.evaluations));
-  j.field("resolution_m", p.resolution);
-  j.integer_field("jumps", static_cast<std::int64_t>(p.jumps));
-  j.field("allow_path_collisions", scenario.allow_path_collisions);
-  j.key("support");
+Json path_json(const Scenario& scenario, const PathReport& p) {
+  Json j;
+  j["collision_free"] = p.collision_free();
+  j["colliding_ticks"] = p.colliding_ticks;
+  j["first_collision_tick"] = json_count(p.first_collision);
+  j["last_collision_tick"] = json_count(p.last_collision);
+  j["deepest_m"] = json_number(p.deepest);
+  j["bodies"] = name_pair(p.first_collision.has_value(), p.deepest_body_a, p.deepest_body_b);
+  j["min_clearance_m"] = json_number(p.min_clearance);
+  j["min_clearance_tick"] = p.min_clearance ? Json(p.min_clearance_tick) : Json(nullptr);
+  j["min_clearance_bodies"] =
+      name_pair(p.min_clearance.has_value(), p.clearance_body_a, p.clearance_body_b);
+  j["ticks_judged"] = p.ticks;
+  j["evaluations"] = p.evaluations;
+  j["resolution_m"] = json_number(p.resolution);
+  j["jumps"] = p.jumps;
+  j["allow_path_collisions"] = scenario.allow_path_collisions;
   if (scenario.supports.empty()) {
-    j.null();
+    j["support"] = nullptr;
   } else {
-    j.begin_object();
-    j.field("supported", p.supported());
-    j.integer_field("unsupported_ticks", static_cast<std::int64_t>(p.unsupported_ticks));
-    j.key("first_unsupported_tick");
-    p.first_unsupported ? j.integer(static_cast<std::int64_t>(*p.first_unsupported)) : j.null();
-    j.field("link", p.unsupported_link);
-    j.end_object();
+    Json& support = j["support"];
+    support["supported"] = p.supported();
+    support["unsupported_ticks"] = p.unsupported_ticks;
+    support["first_unsupported_tick"] = json_count(p.first_unsupported);
+    support["link"] = p.unsupported_link;
   }
-  j.end_object();
+  return j;
 }
 
 // The verdict table's rows about the whole path.
@@ -732,16 +602,22 @@ std::string view_csv(const std::vector<ViewSample>& samples) {
 // Every number's key names its unit: _m metres, _deg degrees; wall_seconds as in summary.yaml.
 
 // The fields every report.json opens with: what ran and how it ended.
-void run_fields(JsonWriter& j, const Scenario& scenario, const SessionResult& result,
-                std::size_t samples) {
-  j.field("scenario", scenario.name);
-  j.field("result", to_string(result.reason));
-  j.integer_field("exit_code", exit_code(scenario, result));
-  j.field("success", succeeded(scenario, result));
-  j.integer_field("ticks", static_cast<std::int64_t>(result.ticks));
-  j.field("wall_seconds", result.wall_seconds);
-  j.integer_field("samples", static_cast<std::int64_t>(samples));
-  path_json(j, scenario, result.path);
+Json run_fields(const Scenario& scenario, const SessionResult& result, std::size_t samples) {
+  Json j;
+  j["scenario"] = scenario.name;
+  j["result"] = std::string(to_string(result.reason));
+  j["exit_code"] = exit_code(scenario, result);
+  j["success"] = succeeded(scenario, result);
+  j["ticks"] = result.ticks;
+  j["wall_seconds"] = json_number(result.wall_seconds);
+  j["samples"] = samples;
+  j["path"] = path_json(scenario, result.path);
+  return j;
+}
+
+// [lower, upper], in the files' units.
+Json range_json(double lower, double upper) {
+  return Json::array({json_number(lower), json_number(upper)});
 }
 
 std::string report_json(const Scenario& scenario, const SessionResult& result,
@@ -750,119 +626,82 @@ std::string report_json(const Scenario& scenario, const SessionResult& result,
   const VisibilityTask& task = *scenario.visibility;
   const std::size_t ai = *scenario.model.actor_index(task.actor);
   const Actor& actor = scenario.model.actors[ai];
-  JsonWriter j;
-  j.begin_object();
-  run_fields(j, scenario, result, samples.size());
+  Json j = run_fields(scenario, result, samples.size());
 
-  j.key("task");
-  j.begin_object();
-  j.field("actor", task.actor);
-  j.field("target", task.target);
-  j.field("eye", task.eye);
-  j.field("cone_min_m", task.cone_min);
-  j.field("field_of_view_deg", task.field_of_view * kDegrees);
-  j.field("max_distance_m", task.max_distance);
-  j.end_object();
+  Json& t = j["task"];
+  t["actor"] = task.actor;
+  t["target"] = task.target;
+  t["eye"] = task.eye;
+  t["cone_min_m"] = json_number(task.cone_min);
+  t["field_of_view_deg"] = json_number(task.field_of_view * kDegrees);
+  t["max_distance_m"] = json_number(task.max_distance);
 
-  j.key("verdict");
   if (const auto& v = result.visibility) {
-    j.begin_object();
-    j.field("visible", v->visible());
-    j.field("segment_free", v->segment_free);
-    j.field("cone_free", v->cone_free);
-    j.field("collision_free", v->collision_free);
-    j.field("in_view", v->in_view);
-    j.field("within_reach", v->within_reach);
-    j.key("blocked_by");
-    j.begin_inline_array();
-    for (const auto& b : v->blockers) j.string(b);
-    j.end_array();
-    j.field("gaze_angle_deg", v->gaze_angle * kDegrees);
-    j.field("eye_distance_m", v->eye_distance);
-    j.field("cone_length_m", v->cone_length);
-    j.field("collision_length_m", v->collision_length);
+    Json& verdict = j["verdict"];
+    verdict["visible"] = v->visible();
+    verdict["segment_free"] = v->segment_free;
+    verdict["cone_free"] = v->cone_free;
+    verdict["collision_free"] = v->collision_free;
+    verdict["in_view"] = v->in_view;
+    verdict["within_reach"] = v->within_reach;
+    verdict["blocked_by"] = v->blockers;
+    verdict["gaze_angle_deg"] = json_number(v->gaze_angle * kDegrees);
+    verdict["eye_distance_m"] = json_number(v->eye_distance);
+    verdict["cone_length_m"] = json_number(v->cone_length);
+    verdict["collision_length_m"] = json_number(v->collision_length);
     if (task.reach) {
-      j.field("reached", v->reached);
-      j.field("reach_link", task.reach->link);
-      j.field("reach_position_error_m", v->reach_position_error);
-      j.field("reach_orientation_error_deg", v->reach_orientation_error * kDegrees);
+      verdict["reached"] = v->reached;
+      verdict["reach_link"] = task.reach->link;
+      verdict["reach_position_error_m"] = json_number(v->reach_position_error);
+      verdict["reach_orientation_error_deg"] = json_number(v->reach_orientation_error * kDegrees);
     }
-    j.field("success", v->success());
-    j.end_object();
+    verdict["success"] = v->success();
   } else {
-    j.null();
+    j["verdict"] = nullptr;
   }
 
-  j.key("final_configuration");
-  configuration_json(j, actor, result.final_configuration[ai]);
+  j["final_configuration"] = configuration_json(actor, result.final_configuration[ai]);
 
-  j.key("comfort");
   if (!task.has_head()) {
-    j.null();  // no head joints (a robot's camera): nothing to classify
+    j["comfort"] = nullptr;  // no head joints (a robot's camera): nothing to classify
   } else {
-    j.begin_object();
-    j.field("head_inclination_deg", comfort.head_inclination);
-    j.field("neck_flexion_deg", comfort.neck_flexion);
-    j.field("lateral_tilt_deg", comfort.lateral_tilt);
-    j.field("axial_rotation_deg", comfort.axial_rotation);
-    j.key("iso11226");
-    j.begin_object();
-    j.field("head_inclination", to_string(comfort.inclination_class));
-    j.field("neck_flexion", to_string(comfort.neck_class));
-    j.field("lateral_tilt", to_string(comfort.lateral_class));
-    j.end_object();
-    j.integer_field("rula_neck_score", comfort.rula_neck);
-    j.field("rula_twist_threshold_deg", kRulaTwistDegrees);
-    j.field("rula_side_bend_threshold_deg", kRulaSideBendDegrees);
-    j.key("joints");
-    j.begin_array();
+    Json& c = j["comfort"];
+    c["head_inclination_deg"] = json_number(comfort.head_inclination);
+    c["neck_flexion_deg"] = json_number(comfort.neck_flexion);
+    c["lateral_tilt_deg"] = json_number(comfort.lateral_tilt);
+    c["axial_rotation_deg"] = json_number(comfort.axial_rotation);
+    c["iso11226"] = {{"head_inclination", std::string(to_string(comfort.inclination_class))},
+                     {"neck_flexion", std::string(to_string(comfort.neck_class))},
+                     {"lateral_tilt", std::string(to_string(comfort.lateral_class))}};
+    c["rula_neck_score"] = comfort.rula_neck;
+    c["rula_twist_threshold_deg"] = json_number(kRulaTwistDegrees);
+    c["rula_side_bend_threshold_deg"] = json_number(kRulaSideBendDegrees);
+    Json joints = Json::array();
     for (const auto& jc : comfort.joints) {
       const Dof& dof = actor.dofs[*actor.dof_index(jc.joint)];
       const bool rotational = dof.kind == DofKind::Rotational;
       const double unit = rotational ? kDegrees : 1.0;
       const std::string suffix = rotational ? "_deg" : "_m";
-      j.begin_object();
-      j.field("joint", jc.joint);
-      j.field("value" + suffix, jc.value * unit);
-      j.key("comfort" + suffix);
-      j.begin_inline_array();
-      j.number(jc.comfort_lower * unit);
-      j.number(jc.comfort_upper * unit);
-      j.end_array();
-      j.key("maximum" + suffix);
-      if (dof.continuous) {
-        j.null();
-      } else {
-        j.begin_inline_array();
-        j.number(jc.lower * unit);
-        j.number(jc.upper * unit);
-        j.end_array();
-      }
-      j.field("zone", jc.zone);
-      j.end_object();
+      Json joint;
+      joint["joint"] = jc.joint;
+      joint["value" + suffix] = json_number(jc.value * unit);
+      joint["comfort" + suffix] = range_json(jc.comfort_lower * unit, jc.comfort_upper * unit);
+      joint["maximum" + suffix] =
+          dof.continuous ? Json(nullptr) : range_json(jc.lower * unit, jc.upper * unit);
+      joint["zone"] = jc.zone;
+      joints.push_back(std::move(joint));
     }
-    j.end_array();
-    j.end_object();
+    c["joints"] = std::move(joints);
   }
 
-  j.key("cone_width");
-  j.begin_object();
-  j.field("start_m", task.cone_min);
-  j.field("reached_m", run.cone_radius_reached);
-  j.field("max_m", run.cone_radius_max);
-  j.end_object();
-  j.key("collision_length");
-  j.begin_object();
-  j.field("max_m", run.collision_max);
-  j.field("final_m", run.collision_final);
-  j.end_object();
-  j.key("cone_length");
-  j.begin_object();
-  j.field("max_m", run.cone_length_max);
-  j.field("final_m", run.cone_length_final);
-  j.end_object();
-  j.end_object();
-  return j.finish();
+  j["cone_width"] = {{"start_m", json_number(task.cone_min)},
+                     {"reached_m", json_number(run.cone_radius_reached)},
+                     {"max_m", json_number(run.cone_radius_max)}};
+  j["collision_length"] = {{"max_m", json_number(run.collision_max)},
+                           {"final_m", json_number(run.collision_final)}};
+  j["cone_length"] = {{"max_m", json_number(run.cone_length_max)},
+                      {"final_m", json_number(run.cone_length_final)}};
+  return common::json_text(j);
 }
 
 constexpr const char* kStyle = R"(
@@ -1172,83 +1011,64 @@ std::string goal_csv(const std::vector<GoalSample>& samples) {
   return csv;
 }
 
-void dof_refs_json(JsonWriter& j, const SceneModel& model, const Configuration& q,
+Json dof_refs_json(const SceneModel& model, const Configuration& q,
                    const std::vector<DofRef>& refs) {
-  j.begin_array();
+  Json out = Json::array();
   for (const auto& r : refs) {
     const Actor& actor = model.actors[r.actor];
     const Dof& dof = actor.dofs[r.dof];
     const std::string suffix = dof_unit_suffix(dof);
-    j.begin_object();
-    j.field("actor", actor.name);
-    j.field("dof", dof.name);
-    j.field("value" + suffix, dof_file_value(dof, q[r.actor][r.dof]));
-    j.key("limits" + suffix);
-    if (dof.continuous) {
-      j.null();
-    } else {
-      j.begin_inline_array();
-      j.number(dof_file_value(dof, dof.lower));
-      j.number(dof_file_value(dof, dof.upper));
-      j.end_array();
-    }
-    j.end_object();
+    Json j;
+    j["actor"] = actor.name;
+    j["dof"] = dof.name;
+    j["value" + suffix] = json_number(dof_file_value(dof, q[r.actor][r.dof]));
+    j["limits" + suffix] =
+        dof.continuous ? Json(nullptr)
+                       : range_json(dof_file_value(dof, dof.lower), dof_file_value(dof, dof.upper));
+    out.push_back(std::move(j));
   }
-  j.end_array();
+  return out;
 }
 
 std::string goal_json(const Scenario& scenario, const SessionResult& result,
                       const std::vector<GoalSample>& samples, const GoalFigures& f) {
-  JsonWriter j;
-  j.begin_object();
-  run_fields(j, scenario, result, samples.size());
+  Json j = run_fields(scenario, result, samples.size());
 
-  j.key("goal");
-  j.begin_object();
-  j.field("actor", f.goal->actor);
-  j.field("target", f.goal->target);
-  j.field("tolerance_m", f.goal->tolerance);
-  j.field("distance_m", result.goal_distance);
+  Json& goal = j["goal"];
+  goal["actor"] = f.goal->actor;
+  goal["target"] = f.goal->target;
+  goal["tolerance_m"] = json_number(f.goal->tolerance);
+  goal["distance_m"] = json_number(result.goal_distance);
   if (result.goal_orientation_error) {
-    j.field("orientation_tolerance_deg", f.goal->orientation_tolerance * kDegrees);
-    j.field("orientation_error_deg", *result.goal_orientation_error * kDegrees);
+    goal["orientation_tolerance_deg"] = json_number(f.goal->orientation_tolerance * kDegrees);
+    goal["orientation_error_deg"] = json_number(*result.goal_orientation_error * kDegrees);
   }
-  j.field("reached", f.reached);
-  j.field("start_distance_m", f.distance_start);
-  j.field("closest_distance_m", f.distance_min);
-  j.field("max_collision_length_m", f.collision_max);
-  j.end_object();
+  goal["reached"] = f.reached;
+  goal["start_distance_m"] = json_number(f.distance_start);
+  goal["closest_distance_m"] = json_number(f.distance_min);
+  goal["max_collision_length_m"] = json_number(f.collision_max);
 
   // The goal actor against everything else at the end; null when it has no geometry.
-  j.key("final_collision");
-  if (result.collision_length) {
-    j.begin_object();
-    j.field("actor", result.collision_actor);
-    j.field("colliding", f.final_colliding);
-    j.field("length_m", *result.collision_length);
-    j.integer_field("crossing_pairs", static_cast<std::int64_t>(result.crossing_pairs));
-    j.end_object();
-  } else {
-    j.null();
-  }
+  if (result.collision_length)
+    j["final_collision"] = {{"actor", result.collision_actor},
+                            {"colliding", f.final_colliding},
+                            {"length_m", json_number(*result.collision_length)},
+                            {"crossing_pairs", result.crossing_pairs}};
+  else
+    j["final_collision"] = nullptr;
 
-  j.field("joints_within_limits", f.beyond_limits.empty());
-  j.key("joints_beyond_limits");
-  dof_refs_json(j, scenario.model, result.final_configuration, f.beyond_limits);
-  j.key("joints_at_limit");
-  dof_refs_json(j, scenario.model, result.final_configuration, f.at_limit);
-  if (!scenario.aspect_guards.empty())
-    j.integer_field("aspect_held_ticks", static_cast<std::int64_t>(result.aspect_held_ticks));
+  j["joints_within_limits"] = f.beyond_limits.empty();
+  j["joints_beyond_limits"] =
+      dof_refs_json(scenario.model, result.final_configuration, f.beyond_limits);
+  j["joints_at_limit"] = dof_refs_json(scenario.model, result.final_configuration, f.at_limit);
+  if (!scenario.aspect_guards.empty()) j["aspect_held_ticks"] = result.aspect_held_ticks;
 
-  j.key("final_configuration");
-  j.begin_object();
-  for (std::size_t a = 0; a < scenario.model.actors.size(); ++a) {
-    j.key(scenario.model.actors[a].name);
-    configuration_json(j, scenario.model.actors[a], result.final_configuration[a]);
-  }
-  j.end_object();
-  j.end_object();
-  return j.finish();
+  Json& configuration = j["final_configuration"];
+  configuration = Json::object();
+  for (std::size_t a = 0; a < scenario.model.actors.size(); ++a)
+    configuration[scenario.model.actors[a].name] =
+        configuration_json(scenario.model.actors[a], result.final_configuration[a]);
+  return common::json_text(j);
 }
 
 std::string path_collision_text(const SessionResult& result) {

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
 
@@ -202,121 +203,6 @@ TEST(ComfortFigures, MissingHeadJointsCountZeroAndAMissingEyeIsNotAcceptable) {
 
 // --- the files ---------------------------------------------------------------------------
 
-// A strict check of JSON syntax (RFC 8259), enough to know a JSON library will read the file.
-class JsonSyntax {
- public:
-  static bool valid(std::string_view text) {
-    JsonSyntax p{text};
-    p.space();
-    if (!p.value()) return false;
-    p.space();
-    return p.i_ == text.size();
-  }
-
- private:
-  explicit JsonSyntax(std::string_view s) : s_(s) {}
-  bool value() {
-    if (i_ >= s_.size()) return false;
-    switch (s_[i_]) {
-      case '{':
-        return container('}', true);
-      case '[':
-        return container(']', false);
-      case '"':
-        return string();
-      case 't':
-        return word("true");
-      case 'f':
-        return word("false");
-      case 'n':
-        return word("null");
-      default:
-        return number();
-    }
-  }
-  bool container(char close, bool object) {
-    ++i_;
-    space();
-    if (peek() == close) return ++i_, true;
-    for (;;) {
-      if (object) {
-        if (!string()) return false;
-        space();
-        if (peek() != ':') return false;
-        ++i_;
-        space();
-      }
-      if (!value()) return false;
-      space();
-      if (peek() == close) return ++i_, true;
-      if (peek() != ',') return false;
-      ++i_;
-      space();
-    }
-  }
-  bool string() {
-    if (peek() != '"') return false;
-    for (++i_; i_ < s_.size(); ++i_) {
-      const auto c = static_cast<unsigned char>(s_[i_]);
-      if (c == '"') return ++i_, true;
-      if (c < 0x20) return false;
-      if (c == '\\') {
-        if (++i_ >= s_.size()) return false;
-        if (s_[i_] == 'u') {
-          for (int k = 0; k < 4; ++k)
-            if (++i_ >= s_.size() || !std::isxdigit(static_cast<unsigned char>(s_[i_])))
-              return false;
-        } else if (std::string_view("\"\\/bfnrt").find(s_[i_]) == std::string_view::npos) {
-          return false;
-        }
-      }
-    }
-    return false;
-  }
-  bool number() {
-    const std::size_t start = i_;
-    if (peek() == '-') ++i_;
-    if (peek() == '0') {
-      ++i_;
-    } else if (!digits()) {
-      return false;
-    }
-    if (peek() == '.' && (++i_, !digits())) return false;
-    if (peek() == 'e' || peek() == 'E') {
-      ++i_;
-      if (peek() == '+' || peek() == '-') ++i_;
-      if (!digits()) return false;
-    }
-    return i_ > start;
-  }
-  bool digits() {
-    const std::size_t start = i_;
-    while (std::isdigit(static_cast<unsigned char>(peek()))) ++i_;
-    return i_ > start;
-  }
-  bool word(std::string_view w) {
-    if (s_.substr(i_, w.size()) != w) return false;
-    i_ += w.size();
-    return true;
-  }
-  void space() {
-    while (i_ < s_.size() && std::string_view(" \t\r\n").find(s_[i_]) != std::string_view::npos)
-      ++i_;
-  }
-  char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
-
-  std::string_view s_;
-  std::size_t i_ = 0;
-};
-
-TEST(ReportJsonSyntax, TheCheckerItself) {
-  EXPECT_TRUE(JsonSyntax::valid(R"({"a": [1, -2.5e3, true, null, "x\"\u00e9"], "b": {}})"));
-  EXPECT_FALSE(JsonSyntax::valid(R"({"a": [1, 2,]})"));
-  EXPECT_FALSE(JsonSyntax::valid(R"({"a": nan})"));
-  EXPECT_FALSE(JsonSyntax::valid(R"({"a": 1} x)"));
-  EXPECT_FALSE(JsonSyntax::valid(R"({"a": 01})"));
-}
-
 std::string read(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::stringstream ss;
@@ -330,11 +216,29 @@ std::size_t count(const std::string& text, const std::string& what) {
   return n;
 }
 
-// The number after the first "key": in the text; NaN when there is none.
-double json_number(const std::string& json, const std::string& key) {
-  const auto p = json.find('"' + key + "\": ");
-  if (p == std::string::npos) return kNaN;
-  return std::strtod(json.c_str() + p + key.size() + 4, nullptr);
+using Json = nlohmann::ordered_json;
+
+// The file read by a JSON library, strictly (RFC 8259: no NaN, no trailing comma, nothing after
+// the document): null, and a failure, when it is not JSON.
+Json read_json(const std::filesystem::path& file) {
+  const std::string text = read(file);
+  try {
+    return Json::parse(text);
+  } catch (const Json::exception& e) {
+    ADD_FAILURE() << file << " is not JSON: " << e.what() << "\n" << text;
+    return nullptr;
+  }
+}
+
+// The value at a JSON pointer ("/verdict/visible"); a failure naming the pointer when the
+// document has none there.
+Json at(const Json& j, const std::string& pointer) {
+  const Json::json_pointer p(pointer);
+  if (!j.contains(p)) {
+    ADD_FAILURE() << "no " << pointer << " in\n" << j.dump(2);
+    return Json();
+  }
+  return j.at(p);
 }
 
 // A fresh folder per test, named after it.
@@ -422,20 +326,39 @@ TEST_F(Report, WritesTheThreeFiles) {
   EXPECT_EQ(tick1.back(), ',') << tick1;
   EXPECT_NE(csv.find(",0.02\n"), std::string::npos);  // tick 2: the cone's start width
 
-  const std::string json = read(dir_ / "report.json");
-  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
-  for (const char* expected :
-       {R"("scenario": "report")", R"("result": "target reached")", R"("exit_code": 0)",
-        R"("ticks": 5)", R"("visible": true)", R"("blocked_by": [])", R"("eye_distance_m": 1.25)",
-        R"("x_m": 0,)", R"("theta_deg": 0,)", R"("head_inclination": "acceptable")",
-        R"("rula_neck_score": 2)", R"("zone": "comfort")", R"("start_m": 0.02,)",
-        R"("reached_m": 0.0242)", R"("max_m": 0.0242)", R"("final_m": 0)", R"("max_m": 0.25,)"})
-    EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
-  // Degrees come from radians: equal to rounding.
-  EXPECT_NEAR(json_number(json, "gaze_angle_deg"), 12.0, 1e-9);
-  EXPECT_NEAR(json_number(json, "head_flexion_deg"), 20.0, 1e-9);
-  EXPECT_NEAR(json_number(json, "neck_flexion_deg"), 20.0, 1e-9);
-  EXPECT_NEAR(json_number(json, "head_inclination_deg"), 20.0, 1e-9);
+  const Json json = read_json(dir_ / "report.json");
+  const std::vector<std::pair<std::string, Json>> expected = {
+      {"/scenario", "report"},
+      {"/result", "target reached"},
+      {"/exit_code", 0},
+      {"/ticks", 5},
+      {"/verdict/visible", true},
+      {"/verdict/blocked_by", Json::array()},
+      {"/verdict/eye_distance_m", 1.25},
+      {"/final_configuration/x_m", 0},
+      {"/final_configuration/theta_deg", 0},
+      {"/comfort/iso11226/head_inclination", "acceptable"},
+      {"/comfort/rula_neck_score", 2},
+      {"/cone_width/start_m", 0.02},
+      {"/collision_length/final_m", 0},
+      {"/collision_length/max_m", 0.25}};
+  for (const auto& [pointer, value] : expected) EXPECT_EQ(at(json, pointer), value) << pointer;
+  ASSERT_FALSE(at(json, "/comfort/joints").empty());
+  for (const auto& joint : at(json, "/comfort/joints")) EXPECT_EQ(joint["zone"], "comfort");
+  // 0.02 widened by 1.1 twice, and degrees from radians: equal to rounding.
+  EXPECT_NEAR(at(json, "/cone_width/reached_m").get<double>(), 0.0242, 1e-15);
+  EXPECT_NEAR(at(json, "/cone_width/max_m").get<double>(), 0.0242, 1e-15);
+  EXPECT_NEAR(at(json, "/verdict/gaze_angle_deg").get<double>(), 12.0, 1e-9);
+  EXPECT_NEAR(at(json, "/final_configuration/head_flexion_deg").get<double>(), 20.0, 1e-9);
+  EXPECT_NEAR(at(json, "/comfort/neck_flexion_deg").get<double>(), 20.0, 1e-9);
+  EXPECT_NEAR(at(json, "/comfort/head_inclination_deg").get<double>(), 20.0, 1e-9);
+  // The keys in the order the report writes them.
+  std::vector<std::string> keys;
+  for (const auto& [key, _] : json.items()) keys.push_back(key);
+  EXPECT_EQ(keys, (std::vector<std::string>{"scenario", "result", "exit_code", "success", "ticks",
+                                            "wall_seconds", "samples", "path", "task", "verdict",
+                                            "final_configuration", "comfort", "cone_width",
+                                            "collision_length", "cone_length"}));
 
   const std::string html = read(dir_ / "report.html");
   EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
@@ -453,14 +376,14 @@ TEST_F(Report, ANonVisibleResultNamesTheBlockers) {
   Scenario s = m_.s;
   s.name = "odd \"name\" <b>";  // escaped in both files
   write_visibility_report(dir_, s, result(false), samples(3));
-  const std::string json = read(dir_ / "report.json");
-  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
-  EXPECT_NE(json.find(R"("scenario": "odd \"name\" <b>")"), std::string::npos);
-  EXPECT_NE(json.find(R"("visible": false)"), std::string::npos);
-  EXPECT_NE(json.find(R"("blocked_by": [)"), std::string::npos);
-  EXPECT_NE(json.find(R"("floor-right")"), std::string::npos);
-  EXPECT_NE(json.find(R"("gaze_angle_deg": null)"), std::string::npos);
-  EXPECT_NE(json.find(R"("exit_code": 2)"), std::string::npos);
+  const std::string text = read(dir_ / "report.json");
+  EXPECT_NE(text.find(R"("scenario": "odd \"name\" <b>")"), std::string::npos) << text;
+  const Json json = read_json(dir_ / "report.json");
+  EXPECT_EQ(at(json, "/scenario"), "odd \"name\" <b>");
+  EXPECT_EQ(at(json, "/verdict/visible"), false);
+  EXPECT_EQ(at(json, "/verdict/blocked_by"), Json::array({"floor-right", "lid"}));
+  EXPECT_EQ(at(json, "/verdict/gaze_angle_deg"), nullptr);  // NaN: JSON has none
+  EXPECT_EQ(at(json, "/exit_code"), 2);
   const std::string html = read(dir_ / "report.html");
   EXPECT_NE(html.find("target NOT visible"), std::string::npos);
   EXPECT_NE(html.find("floor-right, lid"), std::string::npos);
@@ -475,15 +398,13 @@ TEST_F(Report, ALongRunStaysSmall) {
   const std::string html = read(dir_ / "report.html");
   EXPECT_LT(html.size(), 400000u);  // at most two points per pixel column
   EXPECT_EQ(count(html, "<svg"), 6u);
-  EXPECT_TRUE(JsonSyntax::valid(read(dir_ / "report.json")));
+  EXPECT_TRUE(read_json(dir_ / "report.json").is_object());
 }
 
 TEST_F(Report, NoSamplesStillGivesAReport) {
   write_visibility_report(dir_, m_.s, result(true), {});
   EXPECT_EQ(read(dir_ / "view.csv").find('\n') + 1, read(dir_ / "view.csv").size());
-  const std::string json = read(dir_ / "report.json");
-  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
-  EXPECT_NE(json.find(R"("reached_m": null)"), std::string::npos);
+  EXPECT_EQ(at(read_json(dir_ / "report.json"), "/cone_width/reached_m"), nullptr);
   EXPECT_NE(read(dir_ / "report.html").find("no values reported"), std::string::npos);
 }
 
@@ -609,37 +530,36 @@ TEST_F(GoalReport, AReachedCleanRunWritesTheThreeFiles) {
   EXPECT_NE(csv.find(",0,-1,0.5,0.5\n"), std::string::npos) << csv;  // tick 0: no collision
   EXPECT_NE(csv.find("\n4,0,0,1,1,0.2"), std::string::npos) << csv;  // at the slot
 
-  const std::string json = read(dir_ / "report.json");
-  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
-  for (const char* expected : {R"("scenario": "goal-report")",
-                               R"("result": "target reached")",
-                               R"("exit_code": 0)",
-                               R"("ticks": 4)",
-                               R"("wall_seconds": 0.75)",
-                               R"("actor": "part")",
-                               R"("target": "slot")",
-                               R"("tolerance_m": 0.05)",
-                               R"("distance_m": 0.01)",
-                               R"("reached": true)",
-                               R"("success": true)",
-                               R"("collision_free": true)",
-                               R"("colliding_ticks": 0)",
-                               R"("first_collision_tick": null)",
-                               R"("evaluations": 40)",
-                               R"("colliding": false)",
-                               R"("crossing_pairs": 0)",
-                               R"("joints_within_limits": true)",
-                               R"("joints_beyond_limits": [])",
-                               R"("dof": "elbow")",
-                               R"("part": {)",
-                               R"("arm": {)",
-                               R"("x_m": 1,)",
-                               R"("theta_deg": 0)",
-                               R"("slide_m": 0.25)"})
-    EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
-  EXPECT_NEAR(json_number(json, "elbow_deg"), 90.0, 1e-9);
-  EXPECT_GT(json.find(R"("dof": "elbow")"), json.find("joints_at_limit"));
-  EXPECT_EQ(json.find("aspect_held_ticks"), std::string::npos);  // no aspect guards
+  const Json json = read_json(dir_ / "report.json");
+  const std::vector<std::pair<std::string, Json>> expected = {
+      {"/scenario", "goal-report"},
+      {"/result", "target reached"},
+      {"/exit_code", 0},
+      {"/ticks", 4},
+      {"/wall_seconds", 0.75},
+      {"/goal/actor", "part"},
+      {"/goal/target", "slot"},
+      {"/goal/tolerance_m", 0.05},
+      {"/goal/distance_m", 0.01},
+      {"/goal/reached", true},
+      {"/success", true},
+      {"/path/collision_free", true},
+      {"/path/colliding_ticks", 0},
+      {"/path/first_collision_tick", nullptr},
+      {"/path/evaluations", 40},
+      {"/final_collision/colliding", false},
+      {"/final_collision/crossing_pairs", 0},
+      {"/joints_within_limits", true},
+      {"/joints_beyond_limits", Json::array()},
+      {"/joints_at_limit/0/dof", "elbow"},
+      {"/final_configuration/part/x_m", 1},
+      {"/final_configuration/part/theta_deg", 0},
+      {"/final_configuration/arm/slide_m", 0.25}};
+  for (const auto& [pointer, value] : expected) EXPECT_EQ(at(json, pointer), value) << pointer;
+  EXPECT_NEAR(at(json, "/final_configuration/arm/elbow_deg").get<double>(), 90.0, 1e-9);
+  EXPECT_NEAR(at(json, "/joints_at_limit/0/limits_deg/0").get<double>(), -90.0, 1e-9);
+  EXPECT_NEAR(at(json, "/joints_at_limit/0/limits_deg/1").get<double>(), 90.0, 1e-9);
+  EXPECT_FALSE(json.contains("aspect_held_ticks"));  // no aspect guards
 
   const std::string html = read(dir_ / "report.html");
   EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
@@ -668,21 +588,26 @@ TEST_F(GoalReport, ACollidedPathAndAJointOverItsLimitAreFailures) {
   EXPECT_NE(csv.find("\n2,"), std::string::npos);
   EXPECT_NE(csv.find(",0.125,"), std::string::npos) << csv;
 
-  const std::string json = read(dir_ / "report.json");
-  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
-  for (const char* expected :
-       {R"("exit_code": 6)", R"("success": false)", R"("reached": true)",
-        R"("collision_free": false)", R"("colliding_ticks": 2)", R"("first_collision_tick": 2)",
-        R"("last_collision_tick": 3)", R"("deepest_m": 0.012)",
-        R"("bodies": ["part-body", "wall"])", R"("max_collision_length_m": 0.125)",
-        R"("joints_within_limits": false)", R"("joints_at_limit": [])",
-        R"("aspect_held_ticks": 7)"})
-    EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
-  const auto elbow = json.find(R"("dof": "elbow")");
-  ASSERT_NE(elbow, std::string::npos);
-  EXPECT_GT(elbow, json.find("joints_beyond_limits"));
-  EXPECT_LT(elbow, json.find("joints_at_limit"));
-  EXPECT_NEAR(json_number(json, "elbow_deg"), 95.0, 1e-9);
+  const Json json = read_json(dir_ / "report.json");
+  const std::vector<std::pair<std::string, Json>> expected = {
+      {"/exit_code", 6},
+      {"/success", false},
+      {"/goal/reached", true},
+      {"/path/collision_free", false},
+      {"/path/colliding_ticks", 2},
+      {"/path/first_collision_tick", 2},
+      {"/path/last_collision_tick", 3},
+      {"/path/deepest_m", 0.012},
+      {"/path/bodies", Json::array({"part-body", "wall"})},
+      {"/goal/max_collision_length_m", 0.125},
+      {"/joints_within_limits", false},
+      {"/joints_at_limit", Json::array()},
+      {"/joints_beyond_limits/0/dof", "elbow"},
+      {"/aspect_held_ticks", 7}};
+  for (const auto& [pointer, value] : expected) EXPECT_EQ(at(json, pointer), value) << pointer;
+  EXPECT_EQ(at(json, "/joints_beyond_limits").size(), 1u);
+  EXPECT_NEAR(at(json, "/joints_beyond_limits/0/value_deg").get<double>(), 95.0, 1e-9);
+  EXPECT_NEAR(at(json, "/final_configuration/arm/elbow_deg").get<double>(), 95.0, 1e-9);
 
   const std::string html = read(dir_ / "report.html");
   EXPECT_NE(html.find("verdict bad\">target reached, but the path collided on the way: 2 ticks "
@@ -709,12 +634,15 @@ TEST_F(GoalReport, AnUnreachedGoalWithoutCollisionSamples) {
     EXPECT_EQ(row[second + 1], ',') << row;
   }
 
-  const std::string json = read(dir_ / "report.json");
-  EXPECT_TRUE(JsonSyntax::valid(json)) << json;
-  for (const char* expected : {R"("exit_code": 3)", R"("reached": false)", R"("success": false)",
-                               R"("collision_free": true)", R"("max_collision_length_m": null)",
-                               R"("joints_within_limits": true)"})
-    EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
+  const Json json = read_json(dir_ / "report.json");
+  const std::vector<std::pair<std::string, Json>> expected = {
+      {"/exit_code", 3},
+      {"/goal/reached", false},
+      {"/success", false},
+      {"/path/collision_free", true},
+      {"/goal/max_collision_length_m", nullptr},
+      {"/joints_within_limits", true}};
+  for (const auto& [pointer, value] : expected) EXPECT_EQ(at(json, pointer), value) << pointer;
 
   const std::string html = read(dir_ / "report.html");
   EXPECT_NE(html.find("verdict bad\">target NOT reached<"), std::string::npos);
@@ -727,13 +655,13 @@ TEST_F(GoalReport, ALongRunStaysSmall) {
   write_goal_report(dir_, s_, result(StopReason::TargetReached, 0, 2), run);
   EXPECT_EQ(count(read(dir_ / "goal.csv"), "\n"), 1 + run.size());
   EXPECT_LT(read(dir_ / "report.html").size(), 400000u);
-  EXPECT_TRUE(JsonSyntax::valid(read(dir_ / "report.json")));
+  EXPECT_TRUE(read_json(dir_ / "report.json").is_object());
 }
 
 TEST_F(GoalReport, NoSamplesStillGivesAReport) {
   write_goal_report(dir_, s_, result(StopReason::NoAgents, 0, 0), {});
   EXPECT_EQ(read(dir_ / "goal.csv"), "tick,distance,collision_length,x,y,z\n");
-  EXPECT_TRUE(JsonSyntax::valid(read(dir_ / "report.json")));
+  EXPECT_TRUE(read_json(dir_ / "report.json").is_object());
   EXPECT_NE(read(dir_ / "report.html").find("no values reported"), std::string::npos);
 }
 

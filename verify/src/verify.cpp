@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "dmu/common/html_text.hpp"
+#include "dmu/common/json_text.hpp"
 #include "dmu/common/number_text.hpp"
 #include "dmu/core/journal.hpp"
 #include "path.hpp"
@@ -18,6 +19,9 @@
 #include "view.hpp"
 
 namespace dmu::verify {
+
+// One JSON library and one way of writing it for the whole project.
+static_assert(std::is_same_v<Json, common::Json>);
 
 namespace fs = std::filesystem;
 
@@ -632,7 +636,7 @@ Json to_json(const Verification& v) {
 void write_verification(const fs::path& dir, const Verification& v) {
   const fs::path file = dir / "verification.json";
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  out << to_json(v).dump(2) << "\n";
+  out << common::json_text(to_json(v));
   if (!out) throw std::runtime_error("cannot write " + file.string());
 }
 
@@ -749,7 +753,7 @@ void annotate_report(const fs::path& dir, const Verification& v) {
                          {"file", "verification.json"}};
     if (v.path.min_clearance) j["verification"]["min_clearance"] = *v.path.min_clearance;
     std::ofstream out(json_file, std::ios::binary | std::ios::trunc);
-    out << j.dump(2) << "\n";
+    out << common::json_text(j);
     if (!out) throw std::runtime_error("cannot write " + json_file.string());
   }
 }
