@@ -6,7 +6,7 @@
 namespace dmu::common {
 
 // The shortest text that reads back to the same double (std::to_chars without a precision):
-// trajectory.csv, report.json, view.csv, the journal's exports and operator recordings write
+// trajectory.csv, view.csv, the journal's exports and operator recordings write
 // exact figures, so that identical runs write identical bytes and a file read back is the run.
 // Non-finite values come out as to_chars writes them ("inf", "-inf", "nan", "-nan").
 std::string shortest(double v);
