@@ -8,6 +8,27 @@
 
 namespace dmu::dds {
 
+namespace {
+
+// The optional orientation of a target, a waypoint or a control command: a flag and three
+// angles (zeros when there is none, so that a reused message keeps no old angles).
+template <class Msg>
+void put_orientation(Msg& m, const std::optional<Rpy>& orientation) {
+  m.has_orientation(orientation.has_value());
+  const Rpy rpy = orientation.value_or(Rpy{0.0, 0.0, 0.0});
+  m.roll(rpy[0]);
+  m.pitch(rpy[1]);
+  m.yaw(rpy[2]);
+}
+
+template <class Msg>
+std::optional<Rpy> orientation_of(const Msg& m) {
+  if (!m.has_orientation()) return std::nullopt;
+  return Rpy{m.roll(), m.pitch(), m.yaw()};
+}
+
+}  // namespace
+
 msg::SceneDescription to_msg(const SessionDescription& d) {
   msg::SceneDescription m;
   m.session_id(d.session_id);
@@ -38,12 +59,7 @@ msg::SceneDescription to_msg(const SessionDescription& d) {
     tm.z(t.z);
     tm.tolerance(t.tolerance);
     tm.body(t.body);
-    tm.has_orientation(t.orientation.has_value());
-    if (t.orientation) {
-      tm.roll((*t.orientation)[0]);
-      tm.pitch((*t.orientation)[1]);
-      tm.yaw((*t.orientation)[2]);
-    }
+    put_orientation(tm, t.orientation);
     m.targets().push_back(tm);
   }
   for (const auto& a : d.agents) {
@@ -102,8 +118,8 @@ SessionDescription from_msg(const msg::SceneDescription& m) {
   }
   for (const auto& tm : m.targets()) {
     Target t{tm.name(), tm.x(), tm.y(), tm.z(), tm.tolerance(), tm.body()};
-    if (tm.has_orientation()) {
-      t.orientation = Rpy{tm.roll(), tm.pitch(), tm.yaw()};
+    t.orientation = orientation_of(tm);
+    if (t.orientation) {
       // Agents steer by it: a value no scenario file could give is not taken.
       if (!valid_orientation(*t.orientation))
         throw std::invalid_argument("target '" + t.name +
@@ -242,11 +258,7 @@ void fill_waypoints(const std::vector<Waypoint>& in, std::vector<msg::Waypoint>&
     out[i].tolerance(in[i].tolerance);
     out[i].label(in[i].label);
     out[i].armed(in[i].armed);
-    out[i].has_orientation(in[i].orientation.has_value());
-    const auto rpy = in[i].orientation.value_or(Rpy{0.0, 0.0, 0.0});
-    out[i].roll(rpy[0]);
-    out[i].pitch(rpy[1]);
-    out[i].yaw(rpy[2]);
+    put_orientation(out[i], in[i].orientation);
     out[i].orientation_tolerance(in[i].orientation_tolerance);
   }
 }
@@ -257,7 +269,7 @@ std::vector<Waypoint> waypoints_from(const std::vector<msg::Waypoint>& in) {
   // Values are checked where they are used (Blackboard::submit, add_waypoint), not here.
   for (const auto& w : in) {
     out.push_back(Waypoint{w.actor(), w.x(), w.y(), w.z(), w.tolerance(), w.label(), w.armed()});
-    if (w.has_orientation()) out.back().orientation = Rpy{w.roll(), w.pitch(), w.yaw()};
+    out.back().orientation = orientation_of(w);
     out.back().orientation_tolerance = w.orientation_tolerance();
   }
   return out;
@@ -433,12 +445,7 @@ msg::Control to_msg(const ControlData& c) {
   m.values(c.values);
   m.tolerance(c.tolerance);
   m.index(c.index);
-  m.has_orientation(c.orientation.has_value());
-  if (c.orientation) {
-    m.roll((*c.orientation)[0]);
-    m.pitch((*c.orientation)[1]);
-    m.yaw((*c.orientation)[2]);
-  }
+  put_orientation(m, c.orientation);
   m.orientation_tolerance(c.orientation_tolerance);
   return m;
 }
@@ -461,7 +468,7 @@ ControlData from_msg(const msg::Control& m) {
   c.values = m.values();
   c.tolerance = m.tolerance();
   c.index = m.index();
-  if (m.has_orientation()) c.orientation = Rpy{m.roll(), m.pitch(), m.yaw()};
+  c.orientation = orientation_of(m);
   c.orientation_tolerance = m.orientation_tolerance();
   return c;
 }

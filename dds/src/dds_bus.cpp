@@ -685,64 +685,46 @@ std::optional<StateData> DdsAgentBus::next_state(const std::optional<StateData>&
 
 // ---------------------------------------------------------------- control side
 
-struct DdsControlBus::Impl : fdds::DataReaderListener {
-  Node node;
-  fdds::DataWriter* control_writer = nullptr;
-  fdds::DataReader* session_status_reader = nullptr;
-  fdds::DataReader* event_reader = nullptr;
-
-  std::mutex mutex;
-  std::condition_variable cv;
-  std::optional<SessionStatusData> status;
-  std::deque<EventData> events;
-
-  ~Impl() override { node.close(); }
-
-  explicit Impl(const DdsOptions& o) : node(o) {
-    control_writer = node.writer(node.topic<msg::ControlPubSubType>(kControlTopic),
-                                 writer_qos(Durability::Volatile, 64));
-    session_status_reader =
-        node.reader(node.topic<msg::SessionStatusPubSubType>(kSessionStatusTopic),
-                    reader_qos(Durability::TransientLocal, 1), this);
-    event_reader = node.reader(node.topic<msg::EventPubSubType>(kEventTopic),
-                               reader_qos(Durability::Volatile, 256), this);
-    node.enable_readers();
-  }
-
-  void on_data_available(fdds::DataReader* reader) override {
-    if (reader == session_status_reader) {
-      take_all<msg::SessionStatus>(reader,
-                                   [&](const msg::SessionStatus& m, const fdds::SampleInfo&) {
-                                     auto st = from_msg(m);
-                                     std::lock_guard lock(mutex);
-                                     status = std::move(st);
-                                   });
-    } else if (reader == event_reader) {
-      take_all<msg::Event>(reader, [&](const msg::Event& m, const fdds::SampleInfo&) {
-        auto e = from_msg(m);
-        std::lock_guard lock(mutex);
-        events.push_back(std::move(e));
-        if (events.size() > 4096) events.pop_front();  // nobody reading: keep the newest
-      });
-    }
-    cv.notify_all();
-  }
-};
-
-DdsControlBus::DdsControlBus(const DdsOptions& options) {
-  DdsOptions o = options;
-  if (o.participant_name == "dmu") o.participant_name = "dmu-ctl";
-  impl_ = std::make_unique<Impl>(o);
-}
-DdsControlBus::~DdsControlBus() = default;
-
 namespace {
+
+// The control end dmu-ctl and the viewer share (their Impl: node, control_writer,
+// session_status_reader, event_reader, mutex, status): the command writer, and the readers of
+// the session status and of the events that answer the commands.
+template <class Impl>
+void open_control_end(Impl& impl, fdds::DataReaderListener* listener) {
+  impl.control_writer =
+      impl.node.writer(impl.node.template topic<msg::ControlPubSubType>(kControlTopic),
+                       writer_qos(Durability::Volatile, 64));
+  impl.session_status_reader =
+      impl.node.reader(impl.node.template topic<msg::SessionStatusPubSubType>(kSessionStatusTopic),
+                       reader_qos(Durability::TransientLocal, 1), listener);
+  impl.event_reader = impl.node.reader(impl.node.template topic<msg::EventPubSubType>(kEventTopic),
+                                       reader_qos(Durability::Volatile, 256), listener);
+}
+
+// The latest session status into impl.status; true when one came.
+template <class Impl>
+bool take_status(Impl& impl, fdds::DataReader* reader) {
+  bool taken = false;
+  take_all<msg::SessionStatus>(reader, [&](const msg::SessionStatus& m, const fdds::SampleInfo&) {
+    auto st = from_msg(m);
+    std::lock_guard lock(impl.mutex);
+    impl.status = std::move(st);
+    taken = true;
+  });
+  return taken;
+}
+
+template <class Impl>
+std::optional<SessionStatusData> wait_status(Impl& impl, Clock::time_point deadline) {
+  std::unique_lock lock(impl.mutex);
+  impl.cv.wait_until(lock, deadline, [&] { return impl.status.has_value(); });
+  return impl.status;
+}
 
 // Control is VOLATILE: a command written before the blackboard's reader has matched is lost.
 // The session status (TRANSIENT_LOCAL) says a blackboard is there; the match says it hears us.
 // The answer comes as an event (VOLATILE too): the event reader must have matched as well.
-// For the control ends of dmu-ctl and the viewer (their Impl: control_writer, event_reader,
-// mutex, status).
 template <class Impl>
 bool control_connected(Impl& impl, Clock::time_point deadline) {
   while (true) {
@@ -768,6 +750,46 @@ void send_control(Impl& impl, const ControlData& c) {
 
 }  // namespace
 
+struct DdsControlBus::Impl : fdds::DataReaderListener {
+  Node node;
+  fdds::DataWriter* control_writer = nullptr;
+  fdds::DataReader* session_status_reader = nullptr;
+  fdds::DataReader* event_reader = nullptr;
+
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::optional<SessionStatusData> status;
+  std::deque<EventData> events;
+
+  ~Impl() override { node.close(); }
+
+  explicit Impl(const DdsOptions& o) : node(o) {
+    open_control_end(*this, this);
+    node.enable_readers();
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    if (reader == session_status_reader) {
+      take_status(*this, reader);
+    } else if (reader == event_reader) {
+      take_all<msg::Event>(reader, [&](const msg::Event& m, const fdds::SampleInfo&) {
+        auto e = from_msg(m);
+        std::lock_guard lock(mutex);
+        events.push_back(std::move(e));
+        if (events.size() > 4096) events.pop_front();  // nobody reading: keep the newest
+      });
+    }
+    cv.notify_all();
+  }
+};
+
+DdsControlBus::DdsControlBus(const DdsOptions& options) {
+  DdsOptions o = options;
+  if (o.participant_name == "dmu") o.participant_name = "dmu-ctl";
+  impl_ = std::make_unique<Impl>(o);
+}
+DdsControlBus::~DdsControlBus() = default;
+
 bool DdsControlBus::connected(Clock::time_point deadline) {
   return control_connected(*impl_, deadline);
 }
@@ -777,9 +799,7 @@ void DdsControlBus::send(const ControlData& c) {
 }
 
 std::optional<SessionStatusData> DdsControlBus::status(Clock::time_point deadline) {
-  std::unique_lock lock(impl_->mutex);
-  impl_->cv.wait_until(lock, deadline, [&] { return impl_->status.has_value(); });
-  return impl_->status;
+  return wait_status(*impl_, deadline);
 }
 
 std::optional<EventData> DdsControlBus::next_event(Clock::time_point deadline) {
@@ -813,19 +833,13 @@ struct DdsViewerBus::Impl : fdds::DataReaderListener {
   ~Impl() override { node.close(); }
 
   explicit Impl(const DdsOptions& o) : node(o) {
-    control_writer = node.writer(node.topic<msg::ControlPubSubType>(kControlTopic),
-                                 writer_qos(Durability::Volatile, 64));
+    open_control_end(*this, this);
     description_reader = node.reader(node.topic<msg::SceneDescriptionPubSubType>(kDescriptionTopic),
                                      reader_qos(Durability::TransientLocal, 1), this);
     geometry_reader = node.reader(node.topic<msg::GeometryChunkPubSubType>(kGeometryTopic),
                                   geometry_reader_qos(), this);
     state_reader = node.reader(node.topic<msg::SceneStatePubSubType>(kStateTopic),
                                reader_qos(Durability::TransientLocal, 1), this);
-    session_status_reader =
-        node.reader(node.topic<msg::SessionStatusPubSubType>(kSessionStatusTopic),
-                    reader_qos(Durability::TransientLocal, 1), this);
-    event_reader = node.reader(node.topic<msg::EventPubSubType>(kEventTopic),
-                               reader_qos(Durability::Volatile, 256), this);
     display_reader = node.reader(node.topic<msg::AgentDisplayPubSubType>(kDisplayTopic),
                                  display_reader_qos(), this);
     node.enable_readers();
@@ -841,13 +855,10 @@ struct DdsViewerBus::Impl : fdds::DataReaderListener {
         pending.state = std::move(st);
       });
     } else if (reader == session_status_reader) {
-      take_all<msg::SessionStatus>(reader,
-                                   [&](const msg::SessionStatus& m, const fdds::SampleInfo&) {
-                                     auto st = from_msg(m);
-                                     std::lock_guard lock(mutex);
-                                     status = st;
-                                     pending.status = std::move(st);
-                                   });
+      if (take_status(*this, reader)) {
+        std::lock_guard lock(mutex);
+        pending.status = status;
+      }
     } else if (reader == event_reader) {
       take_all<msg::Event>(reader, [&](const msg::Event& m, const fdds::SampleInfo&) {
         auto e = from_msg(m);
@@ -892,9 +903,7 @@ void DdsViewerBus::send(const ControlData& c) {
 }
 
 std::optional<SessionStatusData> DdsViewerBus::status(Clock::time_point deadline) {
-  std::unique_lock lock(impl_->mutex);
-  impl_->cv.wait_until(lock, deadline, [&] { return impl_->status.has_value(); });
-  return impl_->status;
+  return wait_status(*impl_, deadline);
 }
 
 // Events go to take(); next_event() sees the ones take() has not moved out yet.
