@@ -168,28 +168,27 @@ std::vector<msg::GeometryChunk> geometry_chunks(const SessionDescription& d,
   const std::size_t per_triangle = per_triangle_chunk(max_bytes);
   for (std::size_t b = 0; b < d.model.bodies.size(); ++b) {
     const Mesh& mesh = *d.model.bodies[b].mesh;
-    for (std::size_t first = 0; first < mesh.vertices.size(); first += per_vertex) {
-      msg::GeometryChunk c;
-      c.session_id(d.session_id);
-      c.body(static_cast<std::uint32_t>(b));
-      c.first(static_cast<std::uint32_t>(first));
-      const std::size_t n = std::min(per_vertex, mesh.vertices.size() - first);
-      c.vertices().reserve(3 * n);
-      for (std::size_t i = first; i < first + n; ++i)
-        for (int k = 0; k < 3; ++k) c.vertices().push_back(mesh.vertices[i][k]);
-      out.push_back(std::move(c));
-    }
-    for (std::size_t first = 0; first < mesh.triangles.size(); first += per_triangle) {
-      msg::GeometryChunk c;
-      c.session_id(d.session_id);
-      c.body(static_cast<std::uint32_t>(b));
-      c.first(static_cast<std::uint32_t>(first));
-      const std::size_t n = std::min(per_triangle, mesh.triangles.size() - first);
-      c.triangles().reserve(3 * n);
-      for (std::size_t i = first; i < first + n; ++i)
-        for (int k = 0; k < 3; ++k) c.triangles().push_back(mesh.triangles[i][k]);
-      out.push_back(std::move(c));
-    }
+    // Vertices and triangles alike: runs of at most per_chunk items of three numbers, each run
+    // a chunk of its own.
+    auto add_chunks = [&](const auto& items, std::size_t per_chunk, auto numbers_of) {
+      for (std::size_t first = 0; first < items.size(); first += per_chunk) {
+        msg::GeometryChunk c;
+        c.session_id(d.session_id);
+        c.body(static_cast<std::uint32_t>(b));
+        c.first(static_cast<std::uint32_t>(first));
+        const std::size_t n = std::min(per_chunk, items.size() - first);
+        auto& numbers = numbers_of(c);
+        numbers.reserve(3 * n);
+        for (std::size_t i = first; i < first + n; ++i)
+          for (int k = 0; k < 3; ++k) numbers.push_back(items[i][k]);
+        out.push_back(std::move(c));
+      }
+    };
+    add_chunks(
+        mesh.vertices, per_vertex, [](msg::GeometryChunk & c) -> auto& { return c.vertices(); });
+    add_chunks(
+        mesh.triangles, per_triangle,
+        [](msg::GeometryChunk & c) -> auto& { return c.triangles(); });
   }
   return out;
 }

@@ -117,5 +117,35 @@ TEST(Convert, ADescriptionWithABadOrientationIsRefused) {
   EXPECT_THROW(dds::from_msg(m), std::invalid_argument);
 }
 
+// Meshes travel in chunks of vertices and of triangles: cut small, they come back the same.
+TEST(Convert, MeshesCutIntoChunksComeBackTheSame) {
+  SessionDescription d = description();
+  const std::vector<Mesh> meshes = {make_sphere(0.5, 12), make_box(Eigen::Vector3d(1, 2, 3))};
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    Body b;
+    b.name = "body-" + std::to_string(k);
+    b.mesh = std::make_shared<const Mesh>(meshes[k]);
+    d.model.bodies.push_back(std::move(b));
+  }
+  const msg::SceneDescription m = dds::to_msg(d);
+  constexpr std::size_t kSmall = 200;  // a few vertices or triangles a chunk
+  const auto chunks = dds::geometry_chunks(d, kSmall);
+  EXPECT_EQ(chunks.size(), dds::geometry_chunk_count(d, kSmall));
+  EXPECT_GT(chunks.size(), 2 * meshes.size());  // more than one chunk of each kind a body
+  SessionDescription back = dds::from_msg(m);
+  std::string why;
+  ASSERT_TRUE(dds::assemble_geometry(m, chunks, back, why)) << why;
+  ASSERT_EQ(back.model.bodies.size(), meshes.size());
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    EXPECT_EQ(back.model.bodies[k].mesh->vertices, meshes[k].vertices) << k;
+    EXPECT_EQ(back.model.bodies[k].mesh->triangles, meshes[k].triangles) << k;
+  }
+  // One chunk missing: the body is incomplete, not quietly short.
+  auto short_of_one = chunks;
+  short_of_one.pop_back();
+  SessionDescription partial = dds::from_msg(m);
+  EXPECT_FALSE(dds::assemble_geometry(m, short_of_one, partial, why));
+}
+
 }  // namespace
 }  // namespace dmu
