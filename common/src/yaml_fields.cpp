@@ -136,6 +136,17 @@ std::string YamlFields::text(const YAML::Node& n, const std::string& what,
   return s;
 }
 
+std::size_t YamlFields::one_of(const YAML::Node& n, const std::string& what,
+                               const std::vector<std::string>& options) const {
+  const std::string s = text(n, what);
+  std::string list;
+  for (std::size_t k = 0; k < options.size(); ++k) {
+    if (options[k] == s) return k;
+    list += (k == 0 ? "'" : k + 1 == options.size() ? " or '" : ", '") + options[k] + "'";
+  }
+  fail(n, what + " must be " + list + ", not '" + s + "'");
+}
+
 std::string YamlFields::identifier(const YAML::Node& n, const std::string& what,
                                    std::size_t max_length) const {
   auto s = text(n, what, max_length);

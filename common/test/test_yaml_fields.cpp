@@ -113,6 +113,16 @@ TEST(YamlFields, FlagsTextsAndIdentifiers) {
   EXPECT_REFUSED(kFile.identifier(doc["long"], "id", 4), "id is longer than 4 characters");
 }
 
+TEST(YamlFields, OneOfAFewWordsNamesThemAll) {
+  const auto doc = kFile.load("a: rad\nb: grad\nc: [deg]\n");
+  EXPECT_EQ(kFile.one_of(doc["a"], "unit", {"deg", "rad"}), 1u);
+  EXPECT_REFUSED(kFile.one_of(doc["b"], "unit", {"deg", "rad"}),
+                 "f.yaml:2:4: unit must be 'deg' or 'rad', not 'grad'");
+  EXPECT_REFUSED(kFile.one_of(doc["b"], "unit", {"deg", "rad", "turn"}),
+                 "unit must be 'deg', 'rad' or 'turn', not 'grad'");
+  EXPECT_REFUSED(kFile.one_of(doc["c"], "unit", {"deg", "rad"}), "unit must be a string");
+}
+
 TEST(YamlFields, ANodeNotInTheFileIsPlacedAtTheFileAlone) {
   const auto doc = kFile.load("a: 1\n");
   EXPECT_EQ(kFile.where(doc["a"]), "f.yaml:1:4");

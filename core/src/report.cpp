@@ -75,6 +75,17 @@ void write_file(const std::filesystem::path& file, const std::string& text) {
   if (!out) throw std::runtime_error("cannot write " + file.string());
 }
 
+// A report's files (name, text) into its folder, made if need be.
+void write_report_files(const std::filesystem::path& dir,
+                        const std::vector<std::pair<std::string, std::string>>& files) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error)
+    throw std::runtime_error("cannot create the report folder " + dir.string() + ": " +
+                             error.message());
+  for (const auto& [name, text] : files) write_file(dir / name, text);
+}
+
 // --- figures over the run ---------------------------------------------------------------
 
 struct RunFigures {
@@ -924,14 +935,9 @@ void write_visibility_report(const std::filesystem::path& dir, const Scenario& s
       comfort_figures(scenario.model, *scenario.visibility, result.final_configuration);
   const RunFigures run = run_figures(samples);
 
-  std::error_code error;
-  std::filesystem::create_directories(dir, error);
-  if (error)
-    throw std::runtime_error("cannot create the report folder " + dir.string() + ": " +
-                             error.message());
-  write_file(dir / "view.csv", view_csv(samples));
-  write_file(dir / "report.json", report_json(scenario, result, samples, comfort, run));
-  write_file(dir / "report.html", report_html(scenario, result, samples, comfort, run));
+  write_report_files(dir, {{"view.csv", view_csv(samples)},
+                           {"report.json", report_json(scenario, result, samples, comfort, run)},
+                           {"report.html", report_html(scenario, result, samples, comfort, run)}});
 }
 
 // --- the goal report --------------------------------------------------------------------
@@ -1244,14 +1250,9 @@ void write_goal_report(const std::filesystem::path& dir, const Scenario& scenari
                                 scenario.name + "'");
   const GoalFigures figures = goal_figures(scenario, result, samples);
 
-  std::error_code error;
-  std::filesystem::create_directories(dir, error);
-  if (error)
-    throw std::runtime_error("cannot create the report folder " + dir.string() + ": " +
-                             error.message());
-  write_file(dir / "goal.csv", goal_csv(samples));
-  write_file(dir / "report.json", goal_json(scenario, result, samples, figures));
-  write_file(dir / "report.html", goal_html(scenario, result, samples, figures));
+  write_report_files(dir, {{"goal.csv", goal_csv(samples)},
+                           {"report.json", goal_json(scenario, result, samples, figures)},
+                           {"report.html", goal_html(scenario, result, samples, figures)}});
 }
 
 }  // namespace dmu

@@ -58,24 +58,13 @@ class Parser : public common::YamlFields {
     s.source = source();
     s.name = identifier(require(root, "name", "the scenario"), "name");
 
-    if (root["angle_unit"]) {
-      const auto unit = text(root["angle_unit"], "angle_unit");
-      if (unit == "deg")
-        angle_ = std::numbers::pi / 180.0;
-      else if (unit == "rad")
-        angle_ = 1.0;
-      else
-        fail(root["angle_unit"], "angle_unit must be 'deg' or 'rad'");
-    }
-    if (root["mode"]) {
-      const auto mode = text(root["mode"], "mode");
-      if (mode == "lockstep")
-        s.mode = Mode::Lockstep;
-      else if (mode == "realtime")
-        s.mode = Mode::Realtime;
-      else
-        fail(root["mode"], "mode must be 'lockstep' or 'realtime', not '" + mode + "'");
-    }
+    if (root["angle_unit"])
+      angle_ = one_of(root["angle_unit"], "angle_unit", {"deg", "rad"}) == 0
+                   ? std::numbers::pi / 180.0
+                   : 1.0;
+    if (root["mode"])
+      s.mode = one_of(root["mode"], "mode", {"lockstep", "realtime"}) == 0 ? Mode::Lockstep
+                                                                           : Mode::Realtime;
     s.delta_pos = positive(require(root, "delta_pos", "the scenario"), "delta_pos");
     s.delta_or = angle_ * positive(require(root, "delta_or", "the scenario"), "delta_or");
     if (root["tick_period"]) s.timing.tick_period = positive(root["tick_period"], "tick_period");
@@ -573,13 +562,10 @@ class Parser : public common::YamlFields {
       Dof dof;
       dof.name = identifier(require(d, "name", "a DOF"), "DOF name");
       if (actor.dof_index(dof.name)) fail(d, "two DOFs named '" + dof.name + "'");
-      const auto type = text(require(d, "type", "DOF '" + dof.name + "'"), "DOF type");
-      if (type == "translational")
-        dof.kind = DofKind::Translational;
-      else if (type == "rotational")
-        dof.kind = DofKind::Rotational;
-      else
-        fail(d["type"], "DOF type must be 'translational' or 'rotational', not '" + type + "'");
+      dof.kind = one_of(require(d, "type", "DOF '" + dof.name + "'"), "DOF type",
+                        {"translational", "rotational"}) == 0
+                     ? DofKind::Translational
+                     : DofKind::Rotational;
       const double unit = dof.kind == DofKind::Rotational ? angle_ : 1.0;
       if (d["continuous"]) dof.continuous = flag(d["continuous"], "continuous");
       if (dof.continuous) {

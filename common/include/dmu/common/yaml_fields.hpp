@@ -58,6 +58,9 @@ class YamlFields {
 
   // A non-empty string of at most max_length characters (0: any length).
   std::string text(const YAML::Node& n, const std::string& what, std::size_t max_length = 0) const;
+  // One of a few words, as its index in `options`: "WHAT must be 'a' or 'b', not 'c'".
+  std::size_t one_of(const YAML::Node& n, const std::string& what,
+                     const std::vector<std::string>& options) const;
   // Names end up in file names, CSV headers, log lines and status tables: a text of letters,
   // digits, '_', '-' and '.' only.
   std::string identifier(const YAML::Node& n, const std::string& what,
