@@ -88,6 +88,12 @@ std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
   return out;
 }
 
+// Two names claimed for a pair of bodies, in either order.
+bool names_the_pair(const std::vector<std::string>& names, const std::string& x,
+                    const std::string& y) {
+  return (names[0] == x && names[1] == y) || (names[0] == y && names[1] == x);
+}
+
 struct Claims {
   YAML::Node root;
   fs::path file;
@@ -266,8 +272,7 @@ class Comparer {
         const std::string& x = scene_.bodies()[pr.a].name;
         const std::string& y = scene_.bodies()[pr.b].name;
         found.insert(x + " x " + y);
-        agree = agree || ((*bodies)[0] == x && (*bodies)[1] == y) ||
-                ((*bodies)[0] == y && (*bodies)[1] == x);
+        agree = agree || names_the_pair(*bodies, x, y);
       }
       add("path.bodies", *bodies, f.bodies, agree,
           found.empty() ? "no collision or contact found"
@@ -292,7 +297,7 @@ class Comparer {
           const auto& pr = scene_.pairs()[k];
           const std::string& x = scene_.bodies()[pr.a].name;
           const std::string& y = scene_.bodies()[pr.b].name;
-          if (((*names)[0] == x && (*names)[1] == y) || ((*names)[0] == y && (*names)[1] == x))
+          if (names_the_pair(*names, x, y))
             pair_min = path_.pair_min[k].value_or(std::numeric_limits<double>::infinity());
         }
         const double slack = tol + std::max(0.0, rows - lower);
