@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "dmu/common/html_text.hpp"
+#include "dmu/common/json_text.hpp"
 #include "dmu/common/number_text.hpp"
 #include "dmu/session/journal.hpp"
 #include "path.hpp"
@@ -18,6 +19,9 @@
 #include "view.hpp"
 
 namespace dmu::verify {
+
+// One JSON library and one way of writing it for the whole project.
+static_assert(std::is_same_v<Json, common::Json>);
 
 namespace fs = std::filesystem;
 
@@ -82,6 +86,12 @@ std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
   std::string out;
   for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
   return out;
+}
+
+// Two names claimed for a pair of bodies, in either order.
+bool names_the_pair(const std::vector<std::string>& names, const std::string& x,
+                    const std::string& y) {
+  return (names[0] == x && names[1] == y) || (names[0] == y && names[1] == x);
 }
 
 struct Claims {
@@ -262,8 +272,7 @@ class Comparer {
         const std::string& x = scene_.bodies()[pr.a].name;
         const std::string& y = scene_.bodies()[pr.b].name;
         found.insert(x + " x " + y);
-        agree = agree || ((*bodies)[0] == x && (*bodies)[1] == y) ||
-                ((*bodies)[0] == y && (*bodies)[1] == x);
+        agree = agree || names_the_pair(*bodies, x, y);
       }
       add("path.bodies", *bodies, f.bodies, agree,
           found.empty() ? "no collision or contact found"
@@ -288,7 +297,7 @@ class Comparer {
           const auto& pr = scene_.pairs()[k];
           const std::string& x = scene_.bodies()[pr.a].name;
           const std::string& y = scene_.bodies()[pr.b].name;
-          if (((*names)[0] == x && (*names)[1] == y) || ((*names)[0] == y && (*names)[1] == x))
+          if (names_the_pair(*names, x, y))
             pair_min = path_.pair_min[k].value_or(std::numeric_limits<double>::infinity());
         }
         const double slack = tol + std::max(0.0, rows - lower);
@@ -632,7 +641,7 @@ Json to_json(const Verification& v) {
 void write_verification(const fs::path& dir, const Verification& v) {
   const fs::path file = dir / "verification.json";
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  out << to_json(v).dump(2) << "\n";
+  out << common::json_text(to_json(v));
   if (!out) throw std::runtime_error("cannot write " + file.string());
 }
 
@@ -749,7 +758,7 @@ void annotate_report(const fs::path& dir, const Verification& v) {
                          {"file", "verification.json"}};
     if (v.path.min_clearance) j["verification"]["min_clearance"] = *v.path.min_clearance;
     std::ofstream out(json_file, std::ios::binary | std::ios::trunc);
-    out << j.dump(2) << "\n";
+    out << common::json_text(j);
     if (!out) throw std::runtime_error("cannot write " + json_file.string());
   }
 }
