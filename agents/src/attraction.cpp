@@ -10,6 +10,7 @@
 
 #include "dmu/agents/params.hpp"
 #include "dmu/agents/registry.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/orientation.hpp"
@@ -227,12 +228,14 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
     goal_rpy = *wanted_rpy;
     oriented = true;
   }
-  if (waypoint != state.waypoints.end()) out.diagnostics.emplace_back("waypoint", 1.0);
+  if (waypoint != state.waypoints.end())
+    out.diagnostics.emplace_back(diagnostic_keys::waypoint, 1.0);
   const double ux = u.x(), uy = u.y(), uz = u.z();
   const double distance = u.norm();
   const double pos_band = p_.position_deadband.value_or(0.5 * state.delta_pos);
-  out.diagnostics.emplace_back("distance", distance);
-  if (!p_.via.empty()) out.diagnostics.emplace_back("via_passed", static_cast<double>(next_via_));
+  out.diagnostics.emplace_back(diagnostic_keys::distance, distance);
+  if (!p_.via.empty())
+    out.diagnostics.emplace_back(diagnostic_keys::via_passed, static_cast<double>(next_via_));
   // Toward the target until `standoff` from it; back off if closer. Intermediate targets
   // are passed through.
   const double error = distance - (via ? 0.0 : p_.standoff);
@@ -251,8 +254,9 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
     for (std::size_t k = 0; k < 3; ++k)
       if (p_.rpy_dofs[k]) now[k] = q[*p_.rpy_dofs[k]];
     out.diagnostics.emplace_back(
-        "orientation_error", rotation_angle(rotation_rpy(now[0], now[1], now[2]),
-                                            rotation_rpy(goal_rpy[0], goal_rpy[1], goal_rpy[2])));
+        diagnostic_keys::orientation_error,
+        rotation_angle(rotation_rpy(now[0], now[1], now[2]),
+                       rotation_rpy(goal_rpy[0], goal_rpy[1], goal_rpy[2])));
     if (state.moves != moves_) {  // a control moved it: the shortest rotation from there
       moves_ = state.moves;
       turner_.reset();
@@ -278,7 +282,7 @@ void AttractionAgent::compute(const StateData& state, Contribution& out) {
   }
   if (p_.theta && wanted) {
     const double error = wrap_angle(*wanted - q[*p_.theta]);
-    out.diagnostics.emplace_back("heading_error", error);
+    out.diagnostics.emplace_back(diagnostic_keys::heading_error, error);
     if (std::abs(error) > heading_band) out.deltas.emplace_back(p_.heading, error);
   }
 }

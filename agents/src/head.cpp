@@ -10,6 +10,7 @@
 
 #include "dmu/agents/params.hpp"
 #include "dmu/agents/registry.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/orientation.hpp"
@@ -122,7 +123,7 @@ void HeadAgent::compute(const StateData& state, Contribution& out) {
   // The rotation that takes y_s onto u, as axis * angle (orthogonal to y_s).
   const Eigen::Vector3d cross = ys.cross(u.normalized());
   const double angle = std::atan2(cross.norm(), ys.dot(u.normalized()));
-  out.diagnostics.emplace_back("gaze_error", angle);
+  out.diagnostics.emplace_back(diagnostic_keys::gaze_error, angle);
   if (angle < 0.5 * state.delta_or) return;
   const Eigen::Vector3d axis =
       cross.norm() > 1e-12 ? Eigen::Vector3d(cross.normalized()) : eye.linear().col(0);  // behind

@@ -10,6 +10,7 @@
 
 #include "dmu/agents/params.hpp"
 #include "dmu/agents/registry.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/orientation.hpp"
@@ -216,10 +217,10 @@ void IkAgent::compute(const StateData& state, Contribution& out) {
     aspect_.reset();
   }
   if (!aspect_) aspect_ = aspect;
-  out.diagnostics.emplace_back("position_error", e.position);
-  out.diagnostics.emplace_back("orientation_error", e.orientation);
-  out.diagnostics.emplace_back("aspect", aspect);
-  out.diagnostics.emplace_back("manipulability",
+  out.diagnostics.emplace_back(diagnostic_keys::position_error, e.position);
+  out.diagnostics.emplace_back(diagnostic_keys::orientation_error, e.orientation);
+  out.diagnostics.emplace_back(diagnostic_keys::aspect, aspect);
+  out.diagnostics.emplace_back(diagnostic_keys::manipulability,
                                chain_manipulability(actor, q, p_.dofs, p_.target));
   const double tolerance = p_.tolerance.value_or(0.5 * state.delta_pos);
   const double orientation_tolerance =
@@ -230,9 +231,9 @@ void IkAgent::compute(const StateData& state, Contribution& out) {
   const KinematicJoint& first = actor.kinematics->joints()[first_joint_];
   const Eigen::Vector3d shoulder = (frames[first.parent_link] * first.origin).translation();
   const double distance = (p_.target.position - shoulder).norm();
-  out.diagnostics.emplace_back("target_distance", distance);
+  out.diagnostics.emplace_back(diagnostic_keys::target_distance, distance);
   if (distance > reach_) {
-    out.diagnostics.emplace_back("out_of_reach", 1.0);
+    out.diagnostics.emplace_back(diagnostic_keys::out_of_reach, 1.0);
     return;
   }
   const Eigen::VectorXd dq = ik_direction(actor, q, p_.dofs, p_.target, p_.options);
@@ -244,7 +245,7 @@ void IkAgent::compute(const StateData& state, Contribution& out) {
   for (std::size_t k = 0; k < p_.dofs.size(); ++k)
     next[p_.dofs[k]] += state.delta_or * dq[static_cast<Eigen::Index>(k)] / n;
   if (aspect == 0 || chain_aspect(actor, next, p_.dofs, p_.target) != *aspect_) {
-    out.diagnostics.emplace_back("aspect_blocked", 1.0);
+    out.diagnostics.emplace_back(diagnostic_keys::aspect_blocked, 1.0);
     return;
   }
   for (std::size_t k = 0; k < p_.dofs.size(); ++k)

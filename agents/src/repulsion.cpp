@@ -10,6 +10,7 @@
 
 #include "dmu/agents/params.hpp"
 #include "dmu/agents/registry.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/orientation.hpp"
@@ -167,7 +168,7 @@ void RepulsionAgent::compute(const StateData& state, Contribution& out) {
     colliding = colliding || p.colliding;
   }
   if (near_.empty()) clearance = clearance_.evaluate(state.q).distance;
-  if (std::isfinite(clearance)) out.diagnostics.emplace_back("clearance", clearance);
+  if (std::isfinite(clearance)) out.diagnostics.emplace_back(diagnostic_keys::clearance, clearance);
   if (colliding) {
     // Penetrating: the distance is 0 and says nothing about the way out; the collision line
     // does (its length falls as the actor gets out).
@@ -178,14 +179,14 @@ void RepulsionAgent::compute(const StateData& state, Contribution& out) {
     }
   } else {
     // No pair intersects, so no surfaces cross: l = 0 without evaluating it.
-    out.diagnostics.emplace_back("collision_length", 0.0);
-    out.diagnostics.emplace_back("crossing_pairs", 0.0);
+    out.diagnostics.emplace_back(diagnostic_keys::collision_length, 0.0);
+    out.diagnostics.emplace_back(diagnostic_keys::crossing_pairs, 0.0);
   }
   for (std::size_t k = 0; k < dofs_.size(); ++k)
     if (push.direction[k] != 0.0) out.deltas.emplace_back(names_[k], push.direction[k]);
   if (!out.deltas.empty()) {
     out.weight = push.weight;
-    out.diagnostics.emplace_back("repulsion_weight", push.weight);
+    out.diagnostics.emplace_back(diagnostic_keys::repulsion_weight, push.weight);
   }
 }
 
@@ -291,8 +292,9 @@ ClearancePush RepulsionAgent::clearance_push(const Configuration& q, double safe
 
 void RepulsionAgent::compute_line(const StateData& state, Contribution& out) {
   const auto g = collision_.gradient(state.q, dofs_, steps_, workspace_);
-  out.diagnostics.emplace_back("collision_length", g.length);
-  out.diagnostics.emplace_back("crossing_pairs", static_cast<double>(g.crossing_pairs));
+  out.diagnostics.emplace_back(diagnostic_keys::collision_length, g.length);
+  out.diagnostics.emplace_back(diagnostic_keys::crossing_pairs,
+                               static_cast<double>(g.crossing_pairs));
   if (g.length == 0.0) return;
   for (std::size_t k = 0; k < dofs_.size(); ++k)
     if (g.gradient[k] != 0.0) out.deltas.emplace_back(names_[k], -g.gradient[k]);

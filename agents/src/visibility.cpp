@@ -10,6 +10,7 @@
 
 #include "dmu/agents/params.hpp"
 #include "dmu/agents/registry.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/orientation.hpp"
@@ -202,11 +203,11 @@ void VisibilityAgent::compute(const StateData& state, Contribution& out) {
   const bool blocked = segment_blocked || region_meets(region, *environment_);
   const double l0 = blocked ? cone_length(region) : 0.0;
   const double inside = blocked ? sightline_inside_length(*environment_, region) : 0.0;
-  out.diagnostics.emplace_back("cone_length", l0);
-  out.diagnostics.emplace_back("cone_radius", radius_);
-  out.diagnostics.emplace_back("segment_blocked", segment_blocked ? 1.0 : 0.0);
-  out.diagnostics.emplace_back("cone_blocked", blocked ? 1.0 : 0.0);
-  out.diagnostics.emplace_back("sightline_length", inside);
+  out.diagnostics.emplace_back(diagnostic_keys::cone_length, l0);
+  out.diagnostics.emplace_back(diagnostic_keys::cone_radius, radius_);
+  out.diagnostics.emplace_back(diagnostic_keys::segment_blocked, segment_blocked ? 1.0 : 0.0);
+  out.diagnostics.emplace_back(diagnostic_keys::cone_blocked, blocked ? 1.0 : 0.0);
+  out.diagnostics.emplace_back(diagnostic_keys::sightline_length, inside);
   if (!blocked) return;
   // The gradient of the sight lines' length inside matter; of the surface's intersection line
   // when no sight line is inside (a thin body between them) or none of the differences moves a

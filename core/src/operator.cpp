@@ -7,6 +7,7 @@
 #include <ostream>
 
 #include "dmu/agents/params.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/orientation.hpp"
 
 namespace dmu {
@@ -243,7 +244,7 @@ void OperatorAgent::compute(const StateData& state, Contribution& out) {
     const double c = std::clamp(a, -kMaxAxisValue, kMaxAxisValue);
     sum += c * c;
   }
-  out.diagnostics.emplace_back("deflection", std::sqrt(sum));
+  out.diagnostics.emplace_back(diagnostic_keys::deflection, std::sqrt(sum));
 }
 
 std::string OperatorAgent::status_message() const {

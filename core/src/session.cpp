@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/journal.hpp"
 #include "dmu/core/orientation.hpp"
 #include "dmu/core/report.hpp"
@@ -367,7 +368,7 @@ struct Session::Impl {
         if (journal) journal->record_contribution(*c);
         if (visibility)
           for (const auto& [name, value] : c->diagnostics)
-            if (name == "cone_radius") cone_radius = value;
+            if (name == diagnostic_keys::cone_radius) cone_radius = value;
         latencies_us.push_back(static_cast<float>(
             std::chrono::duration<double, std::micro>(Clock::now() - state_published).count()));
         if (!c->deltas.empty() || !c->waypoints.empty())

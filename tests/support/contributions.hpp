@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <string>
+#include <string_view>
 
 #include "dmu/core/blackboard.hpp"
 
@@ -16,7 +17,7 @@ inline double delta(const Contribution& c, const std::string& dof) {
 }
 
 // A diagnostic's value, NaN when absent.
-inline double diagnostic(const Contribution& c, const std::string& name) {
+inline double diagnostic(const Contribution& c, std::string_view name) {
   for (const auto& [n, v] : c.diagnostics)
     if (n == name) return v;
   return std::nan("");

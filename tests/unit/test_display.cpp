@@ -14,6 +14,7 @@
 #include "dmu/agents/repulsion.hpp"
 #include "dmu/agents/visibility.hpp"
 #include "dmu/core/agents.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/inprocess_bus.hpp"
 #include "dmu/core/scene_collision.hpp"
@@ -173,7 +174,7 @@ TEST(Display, AgentsPublishDisplaysOnlyWhileAViewerListensAndTheRunIsTheSame) {
   ASSERT_FALSE(first.lines.empty());  // it starts inside the wall
   bool has_length = false;
   for (const auto& [name, value] : first.diagnostics)
-    if (name == "collision_length") {
+    if (name == diagnostic_keys::collision_length) {
       has_length = true;
       double l = 0.0;
       for (const auto& seg : first.lines)

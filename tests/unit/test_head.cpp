@@ -10,6 +10,7 @@
 #include "dmu/agents/head.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/blackboard.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/scenario.hpp"
 #include "manikin.hpp"
@@ -61,7 +62,7 @@ TEST(HeadAgent, TargetStraightAheadNeedsNothing) {
   Contribution c;
   agent->compute(st, c);
   EXPECT_TRUE(c.deltas.empty());
-  EXPECT_LT(diagnostic(c, "gaze_error"), 1e-3);
+  EXPECT_LT(diagnostic(c, diagnostic_keys::gaze_error), 1e-3);
 }
 
 TEST(HeadAgent, TurnsUpAndLeftTowardATargetUpAndLeft) {
@@ -79,7 +80,7 @@ TEST(HeadAgent, ConvergesOnAReachableTarget) {
   const auto s = scene("[1.2, 2.5, 0.9]");  // down and to the right
   Configuration q;
   const auto last = run(s, 200, &q);
-  EXPECT_LT(diagnostic(last, "gaze_error"), 1 * kDeg);
+  EXPECT_LT(diagnostic(last, diagnostic_keys::gaze_error), 1 * kDeg);
   const Actor& m = s.model.actors[0];
   EXPECT_GT(q[0][*m.dof_index("head_flexion")], 0.0);   // looking down
   EXPECT_LT(q[0][*m.dof_index("head_rotation")], 0.0);  // to the right
@@ -95,7 +96,7 @@ TEST(HeadAgent, TargetBehindALimitStopsAtTheLimit) {
   const double rotation = q[0][*m.dof_index("head_rotation")];
   EXPECT_EQ(rotation, m.dofs[*m.dof_index("head_rotation")].upper);  // 80° as the URDF keeps it
   EXPECT_EQ(delta(last, "head_rotation"), 0.0);
-  EXPECT_GT(diagnostic(last, "gaze_error"), 60 * kDeg);
+  EXPECT_GT(diagnostic(last, diagnostic_keys::gaze_error), 60 * kDeg);
 }
 
 TEST(HeadAgent, AtALimitTheBlockedJointGetsNothing) {

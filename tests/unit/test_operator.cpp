@@ -23,6 +23,7 @@
 #include "dmu/core/agent_runtime.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/blackboard.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/inprocess_bus.hpp"
 #include "dmu/core/messages.hpp"
 #include "dmu/core/operator.hpp"
@@ -422,7 +423,7 @@ TEST_F(OperatorAgentTest, BelowTheDeadZoneNothingMoves) {
   EXPECT_TRUE(c.waypoints.empty());
   // The deflection is reported all the same.
   ASSERT_EQ(c.diagnostics.size(), 1u);
-  EXPECT_EQ(c.diagnostics[0].first, "deflection");
+  EXPECT_EQ(c.diagnostics[0].first, diagnostic_keys::deflection);
   EXPECT_DOUBLE_EQ(c.diagnostics[0].second, std::sqrt(400.0 + 361 + 400 + 225 + 400 + 25));
 }
 
@@ -1153,7 +1154,7 @@ class AttractionWaypointTest : public ::testing::Test {
     agent->compute(st, c);
     return c;
   }
-  static std::optional<double> diagnostic(const Contribution& c, const std::string& name) {
+  static std::optional<double> diagnostic(const Contribution& c, std::string_view name) {
     for (const auto& [n, v] : c.diagnostics)
       if (n == name) return v;
     return std::nullopt;
@@ -1165,8 +1166,8 @@ TEST_F(AttractionWaypointTest, GoesToItsActorsWaypointWithoutTheStandOff) {
   const Contribution far = compute(state(0, 0, {at("mobile", 0, 2)}));
   EXPECT_EQ(delta_of(far, "x"), 0.0);
   EXPECT_GT(delta_of(far, "y"), 0.0);
-  EXPECT_EQ(diagnostic(far, "waypoint"), 1.0);
-  EXPECT_DOUBLE_EQ(*diagnostic(far, "distance"), 2.0);
+  EXPECT_EQ(diagnostic(far, diagnostic_keys::waypoint), 1.0);
+  EXPECT_DOUBLE_EQ(*diagnostic(far, diagnostic_keys::distance), 2.0);
   EXPECT_EQ(delta_of(far, "theta"), 0.0);  // already facing +y
   // Half a metre from it, well inside the stand-off: still toward it.
   const Contribution near = compute(state(0, 1.5, {at("mobile", 0, 2)}));
@@ -1183,11 +1184,11 @@ TEST_F(AttractionWaypointTest, IgnoresOtherActorsWaypoints) {
   const Contribution alone = compute(state(0, 0));
   const Contribution other = compute(state(0, 0, {at("part", -3, -3)}));
   EXPECT_EQ(other.deltas, alone.deltas);
-  EXPECT_FALSE(diagnostic(other, "waypoint"));
+  EXPECT_FALSE(diagnostic(other, diagnostic_keys::waypoint));
   // Toward the target (4, 3).
   EXPECT_GT(delta_of(other, "x"), 0.0);
   EXPECT_GT(delta_of(other, "y"), 0.0);
-  EXPECT_DOUBLE_EQ(*diagnostic(other, "distance"), 5.0);
+  EXPECT_DOUBLE_EQ(*diagnostic(other, diagnostic_keys::distance), 5.0);
   // The mobile's waypoint after another actor's is still the mobile's active one.
   const Contribution mine = compute(state(0, 0, {at("part", -3, -3), at("mobile", 0, 2)}));
   EXPECT_EQ(delta_of(mine, "x"), 0.0);
@@ -1200,7 +1201,7 @@ TEST_F(AttractionWaypointTest, GoesBackToItsTargetWithTheStandOffWhenTheWaypoint
   // Without waypoints, 0.5 m from the target is inside the stand-off: it backs off (-x).
   const Contribution back = compute(state(3.5, 3));
   EXPECT_LT(delta_of(back, "x"), 0.0);
-  EXPECT_FALSE(diagnostic(back, "waypoint"));
+  EXPECT_FALSE(diagnostic(back, diagnostic_keys::waypoint));
   // And 1 m from it, it stays.
   const Contribution stay = compute(state(3, 3));
   EXPECT_EQ(delta_of(stay, "x"), 0.0);

@@ -8,6 +8,7 @@
 #include "agent_thread.hpp"
 #include "dmu/agents/repulsion.hpp"
 #include "dmu/core/agents.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/scene_collision.hpp"
 #include "manikin.hpp"
@@ -42,7 +43,7 @@ agents:
   - {id: attraction, kind: attraction, actor: part, dofs: [x, y, z]}
 )";
 
-double diagnostic(const Contribution& c, const std::string& name) {
+double diagnostic(const Contribution& c, std::string_view name) {
   for (const auto& [n, v] : c.diagnostics)
     if (n == name) return v;
   ADD_FAILURE() << "no diagnostic " << name;
@@ -129,11 +130,12 @@ TEST_F(Repulsion, AgentPushesOutAndIsSilentWithoutCollision) {
   agent->compute(st, none);
   EXPECT_TRUE(none.deltas.empty());
   ASSERT_FALSE(none.diagnostics.empty());
-  EXPECT_EQ(diagnostic(none, "collision_length"), 0.0);
+  EXPECT_EQ(diagnostic(none, diagnostic_keys::collision_length), 0.0);
   // About 0.8 m from the obstacle's face (x = 0.5 to the part's, turned 10 degrees, at about
   // 1.3): far beyond the safety distance.
-  EXPECT_EQ(diagnostic(none, "clearance"), ActorClearance(s.model, 0).evaluate(st.q).distance);
-  EXPECT_NEAR(diagnostic(none, "clearance"), 0.8, 0.01);
+  EXPECT_EQ(diagnostic(none, diagnostic_keys::clearance),
+            ActorClearance(s.model, 0).evaluate(st.q).distance);
+  EXPECT_NEAR(diagnostic(none, diagnostic_keys::clearance), 0.8, 0.01);
 }
 
 TEST_F(Repulsion, GeometryErrorsNameTheFile) {
@@ -349,7 +351,7 @@ agents:
   Contribution c;
   agent->compute(st, c);
   EXPECT_TRUE(c.deltas.empty());
-  EXPECT_NEAR(diagnostic(c, "clearance"), 3e-5, 1e-9);
+  EXPECT_NEAR(diagnostic(c, diagnostic_keys::clearance), 3e-5, 1e-9);
 }
 
 TEST_F(Repulsion, ModesAndParameters) {
@@ -373,10 +375,10 @@ TEST_F(Repulsion, ModesAndParameters) {
   ASSERT_FALSE(clear.deltas.empty());
   EXPECT_EQ(clear.deltas[0].first, "x");
   EXPECT_GT(clear.deltas[0].second, 0.0);
-  EXPECT_NEAR(diagnostic(clear, "clearance"), 0.03, 1e-9);
+  EXPECT_NEAR(diagnostic(clear, diagnostic_keys::clearance), 0.03, 1e-9);
   make_agent(with_params("{mode: line}"), 1)->compute(st, line);
   EXPECT_TRUE(line.deltas.empty());
-  EXPECT_EQ(diagnostic(line, "collision_length"), 0.0);
+  EXPECT_EQ(diagnostic(line, diagnostic_keys::collision_length), 0.0);
   // A safety distance below the clearance: nothing to do.
   make_agent(with_params("{safety_distance: 0.02}"), 1)->compute(st, far);
   EXPECT_TRUE(far.deltas.empty());
@@ -387,7 +389,7 @@ TEST_F(Repulsion, ModesAndParameters) {
   make_agent(with_params("{mode: line}"), 1)->compute(st, b);
   EXPECT_EQ(a.deltas, b.deltas);
   EXPECT_FALSE(a.deltas.empty());
-  EXPECT_EQ(diagnostic(a, "clearance"), 0.0);
+  EXPECT_EQ(diagnostic(a, diagnostic_keys::clearance), 0.0);
   for (const char* bad : {"{mode: sideways}", "{safety_distance: -1}", "{safety_distance: .nan}",
                           "{gain: 0}", "{d0: 1}"})
     EXPECT_THROW(with_params(bad), ScenarioError) << bad;  // the parser checks the schema

@@ -15,6 +15,7 @@
 #include "contributions.hpp"
 #include "dmu/agents/ik.hpp"
 #include "dmu/core/agents.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/ik.hpp"
 #include "dmu/core/inprocess_bus.hpp"
 #include "dmu/core/scene_collision.hpp"
@@ -98,7 +99,7 @@ TEST(IkAgent, ActsOnlyWithinReachAndUntilTheGoal) {
   StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true, {}};
   Contribution far;
   agent->compute(st, far);  // the cart at its start, 2.6 m from the wall
-  EXPECT_EQ(test::diagnostic(far, "out_of_reach"), 1.0);
+  EXPECT_EQ(test::diagnostic(far, diagnostic_keys::out_of_reach), 1.0);
   EXPECT_TRUE(far.deltas.empty());
   // At the wall, in front of the spot.
   const Actor& robot = s.model.actors[0];
@@ -121,7 +122,7 @@ TEST(IkAgent, ActsOnlyWithinReachAndUntilTheGoal) {
   Contribution done;
   agent->compute(st, done);
   EXPECT_TRUE(done.deltas.empty());
-  EXPECT_LE(test::diagnostic(done, "position_error"), 0.006);
+  EXPECT_LE(test::diagnostic(done, diagnostic_keys::position_error), 0.006);
 }
 
 // Whatever the agents sum to, the blackboard keeps a guarded chain out of its singularities: an

@@ -10,6 +10,7 @@
 #include "dmu/agents/visibility.hpp"
 #include "dmu/core/agents.hpp"
 #include "dmu/core/collision.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/scenario.hpp"
 #include "dmu/core/visibility.hpp"
 #include "manikin.hpp"
@@ -83,20 +84,20 @@ TEST(VisibilityAgent, PushesTheTrunkOutOfTheOcclusion) {
   StateData st{"s", 0, s.start, {0}, s.delta_pos, s.delta_or, true, {}};
   Contribution c;
   agent->compute(st, c);
-  EXPECT_GT(diagnostic(c, "cone_length"), 0.0);
+  EXPECT_GT(diagnostic(c, diagnostic_keys::cone_length), 0.0);
   EXPECT_GT(delta(c, "x"), 0.0);
   // Far to the side the view is clear: nothing to do.
   st.q[0][0] = 1.0;
   Contribution clear;
   agent->compute(st, clear);
-  EXPECT_EQ(diagnostic(clear, "cone_length"), 0.0);
-  EXPECT_EQ(diagnostic(clear, "segment_blocked"), 0.0);
+  EXPECT_EQ(diagnostic(clear, diagnostic_keys::cone_length), 0.0);
+  EXPECT_EQ(diagnostic(clear, diagnostic_keys::segment_blocked), 0.0);
   EXPECT_TRUE(clear.deltas.empty());
   // Behind the middle of the panel the segment itself is blocked.
   st.q[0][0] = -0.5;
   Contribution hidden;
   agent->compute(st, hidden);
-  EXPECT_EQ(diagnostic(hidden, "segment_blocked"), 1.0);
+  EXPECT_EQ(diagnostic(hidden, diagnostic_keys::segment_blocked), 1.0);
 }
 
 // A viewer of its own: an eye inside a head, and an arm whose hand swings in front of it about
@@ -167,9 +168,9 @@ TEST(SightLines, AnObstacleFiveOrOneMillimetreInFrontOfTheTargetHidesIt) {
     StateData st{"s", 0, q, {0}, s.delta_pos, s.delta_or, true, {}};
     Contribution c;
     agent->compute(st, c);
-    EXPECT_EQ(diagnostic(c, "segment_blocked"), 1.0) << gap;
-    EXPECT_EQ(diagnostic(c, "cone_blocked"), 1.0) << gap;
-    EXPECT_GT(diagnostic(c, "sightline_length"), 0.0) << gap;
+    EXPECT_EQ(diagnostic(c, diagnostic_keys::segment_blocked), 1.0) << gap;
+    EXPECT_EQ(diagnostic(c, diagnostic_keys::cone_blocked), 1.0) << gap;
+    EXPECT_GT(diagnostic(c, diagnostic_keys::sightline_length), 0.0) << gap;
     EXPECT_FALSE(c.deltas.empty()) << gap;
   }
   // Moved 5 cm aside, the plate hides nothing; nor does the board the target lies on.
@@ -183,7 +184,7 @@ TEST(SightLines, AnObstacleFiveOrOneMillimetreInFrontOfTheTargetHidesIt) {
   StateData st{"s", 0, q, {0}, clear.delta_pos, clear.delta_or, true, {}};
   Contribution c;
   agent->compute(st, c);
-  EXPECT_EQ(diagnostic(c, "cone_blocked"), 0.0);
+  EXPECT_EQ(diagnostic(c, diagnostic_keys::cone_blocked), 0.0);
   EXPECT_TRUE(c.deltas.empty());
   // Without `body:`, the disc, seen obliquely, dips into the board: the board blocks.
   const Scenario no_body = viewer_scene("", "", "");

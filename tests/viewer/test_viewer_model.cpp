@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <numbers>
 
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 #include "dmu/core/scenario.hpp"
@@ -143,7 +144,8 @@ TEST_F(TrapScene, DisplaysGiveTheLinesTheCollidingBodiesTheConeWidthAndTheCollis
   rep.agent_id = description_->agents[agent_index("repulsion")].id;
   rep.session_id = "s1";
   rep.tick = 5;
-  rep.diagnostics = {{"collision_length", 0.25}, {"crossing_pairs", 3}};
+  rep.diagnostics = {{std::string(diagnostic_keys::collision_length), 0.25},
+                     {std::string(diagnostic_keys::crossing_pairs), 3}};
   rep.lines = {DisplaySegment{{0, 0, 0}, {0.1, 0, 0}, 12, 2},
                DisplaySegment{{0, 0, 0}, {NAN, 0, 0}, 12, 2},      // dropped: not finite
                DisplaySegment{{0, 0, 0}, {0, 0.1, 0}, 5000, -7}};  // unknown bodies: none
@@ -151,14 +153,15 @@ TEST_F(TrapScene, DisplaysGiveTheLinesTheCollidingBodiesTheConeWidthAndTheCollis
   AgentDisplayData vis;
   vis.agent_id = description_->agents[agent_index("visibility")].id;
   vis.session_id = "s1";
-  vis.diagnostics = {{"cone_radius", 0.05}, {"cone_length", INFINITY}};
+  vis.diagnostics = {{std::string(diagnostic_keys::cone_radius), 0.05},
+                     {std::string(diagnostic_keys::cone_length), INFINITY}};
   vis.lines = {DisplaySegment{{1, 1, 1}, {1, 1, 2}, -1, 3}};
   ASSERT_TRUE(model.add_display(vis, now));
 
   AgentDisplayData attraction;
   attraction.agent_id = description_->agents[agent_index("attraction")].id;
   attraction.session_id = "s1";
-  attraction.diagnostics = {{"distance", 1.5}};
+  attraction.diagnostics = {{std::string(diagnostic_keys::distance), 1.5}};
   ASSERT_TRUE(model.add_display(attraction, now));
 
   AgentDisplayData foreign = vis;

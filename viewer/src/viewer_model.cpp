@@ -8,6 +8,7 @@
 
 #include "dmu/agents/registry.hpp"
 #include "dmu/core/agents.hpp"
+#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 
@@ -252,7 +253,8 @@ std::optional<json> ViewerModel::state_message(Clock::time_point now) const {
     double radius = c.radius;
     for (const auto& shown : displays_)
       if (shown.display.agent_id == c.agent)
-        if (const auto r = diagnostic(shown.display, "cone_radius"); r && *r > 0) radius = *r;
+        if (const auto r = diagnostic(shown.display, diagnostic_keys::cone_radius); r && *r > 0)
+          radius = *r;
     if (!cone_radius) cone_radius = radius;
     const Eigen::Vector3d apex = frames[c.actor].at(c.eye_link).translation();
     cones.push_back({{"agent", c.agent},
@@ -267,10 +269,10 @@ std::optional<json> ViewerModel::state_message(Clock::time_point now) const {
     const AgentDisplayData& display = shown.display;
     const std::string kind = kind_of(display.agent_id);
     if (kind == "repulsion")
-      if (const auto l = diagnostic(display, "collision_length"); l && recent(shown))
+      if (const auto l = diagnostic(display, diagnostic_keys::collision_length); l && recent(shown))
         collision_length = collision_length.value_or(0.0) + *l;
     if (kind == "attraction" && !attraction_distance && recent(shown))
-      attraction_distance = diagnostic(display, "distance");
+      attraction_distance = diagnostic(display, diagnostic_keys::distance);
     if (!recent(shown) || display.lines.empty()) continue;
     json segments = json::array();
     for (const auto& seg : display.lines) {
