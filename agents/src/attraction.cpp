@@ -179,6 +179,11 @@ AgentKind attraction_kind() {
                .default_text = "delta_or / 2",
                .help = "no turn once the heading is this near"},
           },
+      // Without a goal (a visibility task), the viewer plots the first attraction agent's
+      // distance.
+      .display = {.metrics = {{.diagnostic = diagnostic_keys::distance,
+                               .metric = viewer_metrics::distance,
+                               .combine = PlottedMetric::Combine::First}}},
       .make = make_attraction,
   };
 }

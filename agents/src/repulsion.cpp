@@ -134,7 +134,11 @@ AgentKind repulsion_kind() {
                .default_text = "the collision model's step for the DOF",
                .help = "central-difference step on rotational DOFs"},
           },
-      .display = {.contact_lines = true},
+      .display = {.contact_lines = true,
+                  .line_color = 0xff3030,
+                  .metrics = {{.diagnostic = diagnostic_keys::collision_length,
+                               .metric = viewer_metrics::collision_length,
+                               .combine = PlottedMetric::Combine::Sum}}},
       .make = make_repulsion,
   };
 }

@@ -127,11 +127,13 @@ AgentKind visibility_kind() {
                .help = "central-difference step on rotational DOFs"},
           },
       .display = {.contact_lines = true,
+                  .line_color = 0xffe14a,
                   .view_cone =
                       [](const SessionDescription& d, std::size_t agent) {
                         const VisibilityParams p = visibility_params(d, agent);
                         return ConeView{p.actor, p.eye_link, p.target, p.cone_min};
-                      }},
+                      },
+                  .cone_radius = diagnostic_keys::cone_radius},
       .make = make_visibility,
   };
 }

@@ -6,11 +6,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
+#include <string_view>
 
 #include "dmu/agents/registry.hpp"
 #include "dmu/agents/repulsion.hpp"
@@ -148,6 +150,20 @@ TEST(AgentRegistry, EveryKindIsWellFormedAndItsDefaultsPassItsOwnSchema) {
     const auto problem = check_params(k, defaults);
     EXPECT_FALSE(problem) << problem->message;
     EXPECT_FALSE(describe_kind(k).empty());
+    // What the viewer draws of it: colours it can send, plots it has, a cone to size.
+    EXPECT_LE(k.display.line_color, 0xffffffu) << "0xRRGGBB";
+    std::set<std::string_view> plots;
+    for (const auto& m : k.display.metrics) {
+      SCOPED_TRACE(m.metric);
+      EXPECT_FALSE(m.diagnostic.empty());
+      EXPECT_NE(std::find(viewer_metrics::fed.begin(), viewer_metrics::fed.end(), m.metric),
+                viewer_metrics::fed.end())
+          << "not a plot of the viewer";
+      EXPECT_TRUE(plots.insert(m.metric).second) << "fed twice";
+    }
+    if (!k.display.cone_radius.empty()) {
+      EXPECT_TRUE(k.display.view_cone) << "sizes a cone it has not";
+    }
   }
   EXPECT_EQ(kinds_in_dmu_agent(), agent_kinds());
 }
@@ -394,6 +410,32 @@ TEST_P(AgentContract, SurvivesTheSameTickTwiceAndANewSession) {
   expect_well_formed(c, d.agents[0]);
   const SubmitResult r = next.submit(c);
   EXPECT_TRUE(r.accepted()) << r.detail;
+}
+
+// The diagnostics its display names (the plots it feeds, its cone's radius) are ones it writes:
+// over the start and random states each appears, finite.
+TEST_P(AgentContract, WritesTheDiagnosticsItsDisplayNames) {
+  std::vector<std::string_view> named;
+  for (const auto& m : kind().display.metrics) named.push_back(m.diagnostic);
+  if (!kind().display.cone_radius.empty()) named.push_back(kind().display.cone_radius);
+  if (named.empty()) GTEST_SKIP() << GetParam() << " names no diagnostic for the viewer";
+  const Scenario s = scene_for(kind());
+  const SessionDescription d = describe(s, "contract");
+  auto agent = make_agent(d, 0);
+  auto board_ = board(s, "contract");
+  Blackboard& bb = *board_;
+  std::set<std::string, std::less<>> written;
+  std::vector<Configuration> states = random_states(s, 40);
+  states.insert(states.begin(), bb.configuration());
+  for (const auto& q : states) {
+    bb.set_configuration(q);
+    const Contribution c = answer(*agent, state_of(bb, s, "contract"), d.agents[0]);
+    for (const auto& [name, v] : c.diagnostics)
+      if (std::isfinite(v)) written.insert(name);
+    ASSERT_TRUE(bb.submit(c).accepted());
+    bb.step();
+  }
+  for (const auto name : named) EXPECT_TRUE(written.contains(name)) << name << " never written";
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryKind, AgentContract, ::testing::ValuesIn(kinds_in_dmu_agent()),

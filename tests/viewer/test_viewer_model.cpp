@@ -65,6 +65,10 @@ TEST_F(TrapScene, TheSceneListsEveryBodyWithItsMeshAddressAndTheHeadsComfortBand
               description_->model.bodies[b].mesh->triangles.size());
   }
   ASSERT_EQ(m["agents"].size(), 4u);
+  // How each agent's lines are drawn, as its kind says (the page's colours of today).
+  EXPECT_EQ(m["agents"][agent_index("repulsion")]["display"]["lines"], "#ff3030");
+  EXPECT_EQ(m["agents"][agent_index("visibility")]["display"]["lines"], "#ffe14a");
+  EXPECT_TRUE(m["agents"][agent_index("attraction")]["display"]["lines"].is_null());
   // The cone agent drives lumbar_flexion, head_flexion, head_rotation with these bands (deg).
   ASSERT_EQ(m["comfort"].size(), 3u);
   EXPECT_EQ(m["comfort"][1]["dof"], "head_flexion");

@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <set>
 
 #include "dmu/agents/registry.hpp"
 #include "dmu/core/agents.hpp"
-#include "dmu/core/diagnostic_keys.hpp"
 #include "dmu/core/geometry.hpp"
 #include "dmu/core/kinematics.hpp"
 
@@ -60,6 +60,13 @@ std::optional<double> diagnostic(const AgentDisplayData& d, std::string_view nam
 
 constexpr auto kDisplayMaxAge = std::chrono::milliseconds(1500);
 
+// "#rrggbb", as the page's colours are written.
+std::string color_text(std::uint32_t rgb) {
+  char text[8];
+  std::snprintf(text, sizeof text, "#%06x", static_cast<unsigned>(rgb & 0xffffffu));
+  return text;
+}
+
 }  // namespace
 
 std::string_view phase_name(SessionPhase phase) {
@@ -92,19 +99,22 @@ void ViewerModel::set_description(SessionDescription description) {
   }
   cones_.clear();
   comfort_.clear();
+  kinds_.clear();
   std::optional<StateData> early = std::move(early_state_);
   early_state_.reset();
   for (std::size_t i = 0; i < d.agents.size(); ++i) {
+    const AgentKind* kind = find_agent_kind(d.agents[i].kind);
+    kinds_.push_back(kind);
+    if (!kind) continue;
     try {
-      const AgentKind* kind = find_agent_kind(d.agents[i].kind);
-      if (!kind) continue;
       if (kind->display.view_cone) {
         const ConeView c = kind->display.view_cone(d, i);
         cones_.push_back(Cone{d.agents[i].id,
                               c.actor,
                               c.eye_link,
                               {c.target.x(), c.target.y(), c.target.z()},
-                              c.radius});
+                              c.radius,
+                              kind->display.cone_radius});
       }
       if (kind->display.comfort)
         for (const ComfortView& c : kind->display.comfort(d, i))
@@ -187,13 +197,19 @@ json ViewerModel::scene_message() const {
                        {"orientation", orientation_json(t.orientation)},
                        {"tolerance", t.tolerance}});
   json agents = json::array();
-  for (const auto& a : d.agents)
+  for (std::size_t i = 0; i < d.agents.size(); ++i) {
+    const AgentSpec& a = d.agents[i];
+    const AgentKind* kind = i < kinds_.size() ? kinds_[i] : nullptr;
+    json lines = nullptr;
+    if (kind && kind->display.contact_lines) lines = color_text(kind->display.line_color);
     agents.push_back({{"id", a.id},
                       {"kind", a.kind},
                       {"actor", a.actor},
                       {"dofs", a.dofs},
                       {"rate", a.rate},
-                      {"paused", a.paused}});
+                      {"paused", a.paused},
+                      {"display", {{"lines", std::move(lines)}}}});
+  }
   json comfort = json::array();
   for (const auto& c : comfort_)
     comfort.push_back({{"actor", d.model.actors[c.actor].name},
@@ -242,19 +258,18 @@ std::optional<json> ViewerModel::state_message(Clock::time_point now) const {
     poses.push_back(matrix(frames[*a][body_frame_[b]]));
   }
   auto recent = [&](const Shown& shown) { return now - shown.received <= kDisplayMaxAge; };
-  auto kind_of = [&](const std::string& agent) -> std::string {
-    for (const auto& a : d.agents)
-      if (a.id == agent) return a.kind;
-    return "";
+  auto agent_of = [&](const std::string& agent) -> std::optional<std::size_t> {
+    for (std::size_t i = 0; i < d.agents.size(); ++i)
+      if (d.agents[i].id == agent) return i;
+    return std::nullopt;
   };
   json cones = json::array();
   std::optional<double> cone_radius;
   for (const auto& c : cones_) {
     double radius = c.radius;
     for (const auto& shown : displays_)
-      if (shown.display.agent_id == c.agent)
-        if (const auto r = diagnostic(shown.display, diagnostic_keys::cone_radius); r && *r > 0)
-          radius = *r;
+      if (shown.display.agent_id == c.agent && !c.radius_diagnostic.empty())
+        if (const auto r = diagnostic(shown.display, c.radius_diagnostic); r && *r > 0) radius = *r;
     if (!cone_radius) cone_radius = radius;
     const Eigen::Vector3d apex = frames[c.actor].at(c.eye_link).translation();
     cones.push_back({{"agent", c.agent},
@@ -264,16 +279,25 @@ std::optional<json> ViewerModel::state_message(Clock::time_point now) const {
   }
   json lines = json::array();
   std::set<std::int32_t> colliding;
-  std::optional<double> collision_length, attraction_distance;
+  json metrics = {{viewer_metrics::collision_length, nullptr},
+                  {viewer_metrics::distance, nullptr},
+                  {viewer_metrics::cone_radius, nullptr}};
   for (const auto& shown : displays_) {
+    if (!recent(shown)) continue;
     const AgentDisplayData& display = shown.display;
-    const std::string kind = kind_of(display.agent_id);
-    if (kind == "repulsion")
-      if (const auto l = diagnostic(display, diagnostic_keys::collision_length); l && recent(shown))
-        collision_length = collision_length.value_or(0.0) + *l;
-    if (kind == "attraction" && !attraction_distance && recent(shown))
-      attraction_distance = diagnostic(display, diagnostic_keys::distance);
-    if (!recent(shown) || display.lines.empty()) continue;
+    const auto agent = agent_of(display.agent_id);
+    if (!agent) continue;
+    if (const AgentKind* kind = *agent < kinds_.size() ? kinds_[*agent] : nullptr)
+      for (const PlottedMetric& m : kind->display.metrics) {
+        const auto v = diagnostic(display, m.diagnostic);
+        if (!v) continue;
+        json& plotted = metrics[m.metric];
+        if (m.combine == PlottedMetric::Combine::Sum)
+          plotted = plotted.is_null() ? *v : plotted.get<double>() + *v;
+        else if (plotted.is_null())
+          plotted = *v;
+      }
+    if (display.lines.empty()) continue;
     json segments = json::array();
     for (const auto& seg : display.lines) {
       for (double v : seg.a) segments.push_back(static_cast<float>(v));
@@ -282,7 +306,7 @@ std::optional<json> ViewerModel::state_message(Clock::time_point now) const {
       if (seg.body_b >= 0) colliding.insert(seg.body_b);
     }
     lines.push_back({{"agent", display.agent_id},
-                     {"kind", kind},
+                     {"kind", d.agents[*agent].kind},
                      {"tick", display.tick},
                      {"segments", std::move(segments)}});
   }
@@ -292,17 +316,11 @@ std::optional<json> ViewerModel::state_message(Clock::time_point now) const {
                     {"value", s.q[c.actor][c.dof]},
                     {"lower", c.lower},
                     {"upper", c.upper}});
-  json metrics = {{"collision_length", nullptr},
-                  {"distance", nullptr},
-                  {"cone_radius", nullptr},
-                  {"head", std::move(head)}};
-  if (collision_length) metrics["collision_length"] = *collision_length;
-  // The goal's distance; without a goal (a visibility task), the attraction agent's own.
+  metrics["head"] = std::move(head);
+  // The goal's distance; without a goal (a visibility task), what the agents feed it.
   if (d.goal && d.model.actor_index(d.goal->actor) && d.model.target_index(d.goal->target))
-    metrics["distance"] = goal_distance(d.model, s.q, *d.goal);
-  else if (attraction_distance)
-    metrics["distance"] = *attraction_distance;
-  if (cone_radius) metrics["cone_radius"] = *cone_radius;
+    metrics[viewer_metrics::distance] = goal_distance(d.model, s.q, *d.goal);
+  if (cone_radius) metrics[viewer_metrics::cone_radius] = *cone_radius;
   return json{{"type", "state"},
               {"session_id", d.session_id},
               {"tick", s.tick},

@@ -10,7 +10,8 @@ const STATIC_COLOR = new THREE.Color(0xd6cfbf);
 const SKIN_COLOR = 0xe2b08e;
 const ACTOR_COLOR = 0xff8a1f;
 const COLLIDING = 0xd01010;
-const LINE_COLORS = { repulsion: 0xff3030, visibility: 0xffe14a };
+// The lines of an agent whose kind names no colour (scene.agents[].display.lines).
+const DEFAULT_LINE_COLOR = 0xff3030;
 const SEE_THROUGH_OPACITY = 0.3;
 const PARALLEL_FETCHES = 6;
 
@@ -71,9 +72,9 @@ export class Scene3D {
     this.markGroup = new THREE.Group();
     this.overlayGroup = new THREE.Group();
     this.scene.add(this.bodyGroup, this.markGroup, this.overlayGroup);
-    this.lines = {};
-    for (const [kind, color] of Object.entries(LINE_COLORS))
-      this.lines[kind] = new SegmentPool(this.overlayGroup, color);
+    this.lines = new Map();        // colour -> SegmentPool, one per colour the agents draw in
+    this.linePool(DEFAULT_LINE_COLOR);
+    this.lineColors = new Map();   // agent id -> the colour its kind draws its lines in
     this.cones = new ConePool(this.overlayGroup);
     this.markerRadius = 0.02;
     this.waypoints = new WaypointPool(this.overlayGroup, this.markerRadius);
@@ -120,6 +121,7 @@ export class Scene3D {
   // A new session: drop the old bodies and fetch the new meshes. Same session again (the
   // server resends the scene on every reconnect): keep what is there.
   setScene(scene) {
+    this.setLineColors(scene);
     const key = JSON.stringify([scene.session_id, scene.bodies]);
     if (key === this.sceneKey) {
       this.setMarks(scene);
@@ -261,6 +263,24 @@ export class Scene3D {
     return s;
   }
 
+  // What each agent's kind says its lines look like: "#rrggbb", or null for none.
+  setLineColors(scene) {
+    this.lineColors = new Map();
+    for (const a of Array.isArray(scene.agents) ? scene.agents : []) {
+      const c = a?.display?.lines;
+      if (typeof a?.id !== 'string' || typeof c !== 'string' || !/^#[0-9a-f]{6}$/i.test(c)) continue;
+      const color = parseInt(c.slice(1), 16);
+      this.linePool(color);
+      this.lineColors.set(a.id, color);
+    }
+  }
+
+  // Made once per colour, in the order the colours first appear (the later drawn on top).
+  linePool(color) {
+    if (!this.lines.has(color)) this.lines.set(color, new SegmentPool(this.overlayGroup, color));
+    return this.lines.get(color);
+  }
+
   setState(state) {
     this.pendingState = state;   // applied once per frame: states may outrun the display
   }
@@ -273,13 +293,14 @@ export class Scene3D {
     this.actors.setHighlighted(now);
     this.colliding = now;
 
-    const byKind = {};
+    const byColor = new Map();
     for (const l of Array.isArray(st.lines) ? st.lines : []) {
       if (!Array.isArray(l?.segments)) continue;
-      const kind = Object.hasOwn(LINE_COLORS, l.kind) ? l.kind : 'repulsion';
-      (byKind[kind] ||= []).push(l.segments);
+      const color = this.lineColors.get(l.agent) ?? DEFAULT_LINE_COLOR;
+      if (!byColor.has(color)) byColor.set(color, []);
+      byColor.get(color).push(l.segments);
     }
-    for (const kind of Object.keys(this.lines)) this.lines[kind].set(byKind[kind] || []);
+    for (const [color, pool] of this.lines) pool.set(byColor.get(color) || []);
 
     this.cones.set(Array.isArray(st.cones) ? st.cones : []);
     this.waypoints.set(Array.isArray(st.waypoints) ? st.waypoints : []);

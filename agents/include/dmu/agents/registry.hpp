@@ -10,6 +10,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
+#include <array>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -70,17 +72,40 @@ struct ConeView {  // the sight cone from an eye link to a target
   std::size_t actor = 0;
   std::size_t eye_link = 0;
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
-  double radius = 0.0;  // at the target, until the agent reports its cone_radius
+  double radius = 0.0;  // at the target, until the agent reports AgentDisplay::cone_radius
 };
 struct ComfortView {  // a joint's comfort range
   std::size_t actor = 0;
   std::size_t dof = 0;
   double lower = 0.0, upper = 0.0;  // radians
 };
+// The plots of the viewer's page, by their names in the state message's "metrics"
+// (viewer/PROTOCOL.md).
+namespace viewer_metrics {
+// Those the kinds feed (PlottedMetric):
+inline constexpr std::string_view collision_length = "collision_length";  // m
+inline constexpr std::string_view distance = "distance";  // m; the goal's own when there is one
+inline constexpr std::array<std::string_view, 2> fed = {collision_length, distance};
+// The first cone's radius (AgentDisplay::view_cone and cone_radius), m.
+inline constexpr std::string_view cone_radius = "cone_radius";
+}  // namespace viewer_metrics
+// A diagnostic of the kind that a plot of the viewer shows, from the agents' displays of the last
+// 1.5 s.
+struct PlottedMetric {
+  std::string_view diagnostic;  // one the kind writes (diagnostic_keys.hpp)
+  std::string_view metric;      // the plot: one of viewer_metrics::fed
+  // Several agents feeding the plot: their values summed, or the first agent's that has one.
+  enum class Combine { Sum, First } combine = Combine::First;
+};
 struct AgentDisplay {
-  bool contact_lines = false;  // AgentAlgorithm::display() fills intersection lines
+  bool contact_lines = false;           // AgentAlgorithm::display() fills intersection lines
+  std::uint32_t line_color = 0xff3030;  // 0xRRGGBB: how the viewer draws those lines
+  std::vector<PlottedMetric> metrics;
   // The cone of description.agents[agent]; throws AgentConfigError for bad params.
   std::function<ConeView(const SessionDescription&, std::size_t agent)> view_cone;
+  // The diagnostic (> 0) that sizes the cone once the agent reports it; empty: the cone keeps
+  // view_cone's radius.
+  std::string_view cone_radius;
   // The comfort ranges of its joints; throws AgentConfigError for bad params.
   std::function<std::vector<ComfortView>(const SessionDescription&, std::size_t agent)> comfort;
 };

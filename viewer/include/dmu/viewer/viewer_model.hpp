@@ -15,6 +15,10 @@
 #include "dmu/core/bus.hpp"
 #include "dmu/core/messages.hpp"
 
+namespace dmu {
+struct AgentKind;
+}
+
 namespace dmu::viewer {
 
 using nlohmann::json;
@@ -22,8 +26,9 @@ using nlohmann::json;
 // The session a viewer watches: its description, the latest state and agent displays.
 class ViewerModel {
  public:
-  // A new session (meshes included). Reads the head and visibility agents' parameters for the
-  // comfort bands and the cones; an agent whose parameters cannot be read is left out of them.
+  // A new session (meshes included). What each agent shows is its kind's (AgentDisplay in
+  // agents/registry.hpp): the cones and comfort bands from its parameters (an agent whose
+  // parameters cannot be read is left out of them), its lines' colour, the plots it feeds.
   void set_description(SessionDescription description);
   bool has_scene() const { return description_.has_value(); }
   std::string session_id() const { return description_ ? description_->session_id : ""; }
@@ -49,7 +54,8 @@ class ViewerModel {
     std::string agent;
     std::size_t actor = 0, eye_link = 0;
     std::array<double, 3> target{};
-    double radius = 0.0;  // cone_min until the agent's display says
+    double radius = 0.0;                 // cone_min until the agent's display says
+    std::string_view radius_diagnostic;  // AgentDisplay::cone_radius
   };
   struct Comfort {
     std::size_t actor = 0, dof = 0;
@@ -59,6 +65,7 @@ class ViewerModel {
   std::vector<std::size_t> body_frame_;  // per body: index into its actor's frame_poses()
   std::vector<Cone> cones_;
   std::vector<Comfort> comfort_;
+  std::vector<const AgentKind*> kinds_;  // per description agent; null: a kind of another build
   std::optional<StateData> state_;
   std::optional<StateData> early_state_;  // of a session whose description is not here yet
   struct Shown {
