@@ -267,6 +267,9 @@ std::string describe_kind(const AgentKind& kind) {
   if (kind.display.contact_lines) shows += ", the intersection lines it finds";
   if (kind.display.view_cone) shows += ", its view cone";
   if (kind.display.comfort) shows += ", its joints' comfort ranges";
+  for (const PlottedMetric& m : kind.display.metrics)
+    shows += ", its " + std::string(m.diagnostic) + " in the " + std::string(m.metric) + " plot" +
+             (m.combine == PlottedMetric::Combine::Sum ? " (summed over the agents)" : "");
   if (!shows.empty()) os << "  viewer draws: " << shows.substr(2) << "\n";
   if (!kind.make) os << "  runs in: " << kind.runs_in << " (not dmu-agent)\n";
   if (kind.params.empty()) {
