@@ -26,8 +26,8 @@ inline constexpr std::string_view repulsion_weight = "repulsion_weight";  // its
 // visibility
 inline constexpr std::string_view cone_length = "cone_length";  // m, the cone's lines' length
 inline constexpr std::string_view cone_radius = "cone_radius";  // m, ε_c at the target
-inline constexpr std::string_view segment_blocked = "segment_blocked";    // 1: a body cuts the sight line
-inline constexpr std::string_view cone_blocked = "cone_blocked";          // 1: a body meets the cone
+inline constexpr std::string_view segment_blocked = "segment_blocked";  // 1: sight line cut
+inline constexpr std::string_view cone_blocked = "cone_blocked";        // 1: a body meets the cone
 inline constexpr std::string_view sightline_length = "sightline_length";  // m, inside bodies
 
 // head
