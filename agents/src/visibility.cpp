@@ -14,6 +14,7 @@
 #include "dmu/geometry/view_cone.hpp"
 #include "dmu/model/kinematics.hpp"
 #include "dmu/model/orientation.hpp"
+#include "dmu/protocol/diagnostic_keys.hpp"
 
 namespace dmu {
 
@@ -126,11 +127,13 @@ AgentKind visibility_kind() {
                .help = "central-difference step on rotational DOFs"},
           },
       .display = {.contact_lines = true,
+                  .line_color = 0xffe14a,
                   .view_cone =
                       [](const SessionDescription& d, std::size_t agent) {
                         const VisibilityParams p = visibility_params(d, agent);
                         return ConeView{p.actor, p.eye_link, p.target, p.cone_min};
-                      }},
+                      },
+                  .cone_radius = diagnostic_keys::cone_radius},
       .make = make_visibility,
   };
 }
@@ -202,11 +205,11 @@ void VisibilityAgent::compute(const StateData& state, Contribution& out) {
   const bool blocked = segment_blocked || region_meets(region, *environment_);
   const double l0 = blocked ? cone_length(region) : 0.0;
   const double inside = blocked ? sightline_inside_length(*environment_, region) : 0.0;
-  out.diagnostics.emplace_back("cone_length", l0);
-  out.diagnostics.emplace_back("cone_radius", radius_);
-  out.diagnostics.emplace_back("segment_blocked", segment_blocked ? 1.0 : 0.0);
-  out.diagnostics.emplace_back("cone_blocked", blocked ? 1.0 : 0.0);
-  out.diagnostics.emplace_back("sightline_length", inside);
+  out.diagnostics.emplace_back(diagnostic_keys::cone_length, l0);
+  out.diagnostics.emplace_back(diagnostic_keys::cone_radius, radius_);
+  out.diagnostics.emplace_back(diagnostic_keys::segment_blocked, segment_blocked ? 1.0 : 0.0);
+  out.diagnostics.emplace_back(diagnostic_keys::cone_blocked, blocked ? 1.0 : 0.0);
+  out.diagnostics.emplace_back(diagnostic_keys::sightline_length, inside);
   if (!blocked) return;
   // The gradient of the sight lines' length inside matter; of the surface's intersection line
   // when no sight line is inside (a thin body between them) or none of the differences moves a

@@ -16,6 +16,7 @@
 #include "dmu/agents/visibility.hpp"
 #include "dmu/geometry/geometry.hpp"
 #include "dmu/model/scene_collision.hpp"
+#include "dmu/protocol/diagnostic_keys.hpp"
 #include "dmu/protocol/inprocess_bus.hpp"
 #include "dmu/session/session.hpp"
 
@@ -173,7 +174,7 @@ TEST(Display, AgentsPublishDisplaysOnlyWhileAViewerListensAndTheRunIsTheSame) {
   ASSERT_FALSE(first.lines.empty());  // it starts inside the wall
   bool has_length = false;
   for (const auto& [name, value] : first.diagnostics)
-    if (name == "collision_length") {
+    if (name == diagnostic_keys::collision_length) {
       has_length = true;
       double l = 0.0;
       for (const auto& seg : first.lines)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <numbers>
 
+#include "dmu/protocol/diagnostic_keys.hpp"
+
 namespace dmu {
 
 TargetVisibility::TargetVisibility(const SceneModel& model, VisibilityTask task)
@@ -45,7 +47,7 @@ TaskJudgement TargetVisibility::judge(std::uint64_t tick, const Configuration& q
 
 void TargetVisibility::observe(const Contribution& accepted) {
   for (const auto& [name, value] : accepted.diagnostics)
-    if (name == "cone_radius") cone_radius_ = value;
+    if (name == diagnostic_keys::cone_radius) cone_radius_ = value;
 }
 
 void TargetVisibility::conclude(const Configuration& q, TaskResult& result) const {

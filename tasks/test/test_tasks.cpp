@@ -12,6 +12,7 @@
 
 #include "dmu/model/orientation.hpp"
 #include "dmu/model/scene_collision.hpp"
+#include "dmu/protocol/diagnostic_keys.hpp"
 #include "dmu/scenario/scenario.hpp"
 #include "dmu/tasks/goal_reaching.hpp"
 #include "dmu/tasks/target_visibility.hpp"
@@ -119,7 +120,7 @@ TEST(TargetVisibility, JudgesAsTheCheckAndRecordsTheAgentsConeRadius) {
   EXPECT_FALSE(record.view_samples[0].cone_radius);
 
   Contribution c;
-  c.diagnostics = {{"gradient_norm", 3.0}, {"cone_radius", 0.042}};
+  c.diagnostics = {{"gradient_norm", 3.0}, {std::string(diagnostic_keys::cone_radius), 0.042}};
   task->observe(c);
   c.diagnostics = {{"gradient_norm", 1.0}};  // another agent's: the radius stays
   task->observe(c);

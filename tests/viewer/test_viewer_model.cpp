@@ -10,6 +10,7 @@
 
 #include "dmu/geometry/geometry.hpp"
 #include "dmu/model/kinematics.hpp"
+#include "dmu/protocol/diagnostic_keys.hpp"
 #include "dmu/scenario/scenario.hpp"
 #include "dmu/viewer/viewer_model.hpp"
 
@@ -64,6 +65,10 @@ TEST_F(TrapScene, TheSceneListsEveryBodyWithItsMeshAddressAndTheHeadsComfortBand
               description_->model.bodies[b].mesh->triangles.size());
   }
   ASSERT_EQ(m["agents"].size(), 4u);
+  // How each agent's lines are drawn, as its kind says (the page's colours of today).
+  EXPECT_EQ(m["agents"][agent_index("repulsion")]["display"]["lines"], "#ff3030");
+  EXPECT_EQ(m["agents"][agent_index("visibility")]["display"]["lines"], "#ffe14a");
+  EXPECT_TRUE(m["agents"][agent_index("attraction")]["display"]["lines"].is_null());
   // The cone agent drives lumbar_flexion, head_flexion, head_rotation with these bands (deg).
   ASSERT_EQ(m["comfort"].size(), 3u);
   EXPECT_EQ(m["comfort"][1]["dof"], "head_flexion");
@@ -143,7 +148,8 @@ TEST_F(TrapScene, DisplaysGiveTheLinesTheCollidingBodiesTheConeWidthAndTheCollis
   rep.agent_id = description_->agents[agent_index("repulsion")].id;
   rep.session_id = "s1";
   rep.tick = 5;
-  rep.diagnostics = {{"collision_length", 0.25}, {"crossing_pairs", 3}};
+  rep.diagnostics = {{std::string(diagnostic_keys::collision_length), 0.25},
+                     {std::string(diagnostic_keys::crossing_pairs), 3}};
   rep.lines = {DisplaySegment{{0, 0, 0}, {0.1, 0, 0}, 12, 2},
                DisplaySegment{{0, 0, 0}, {NAN, 0, 0}, 12, 2},      // dropped: not finite
                DisplaySegment{{0, 0, 0}, {0, 0.1, 0}, 5000, -7}};  // unknown bodies: none
@@ -151,14 +157,15 @@ TEST_F(TrapScene, DisplaysGiveTheLinesTheCollidingBodiesTheConeWidthAndTheCollis
   AgentDisplayData vis;
   vis.agent_id = description_->agents[agent_index("visibility")].id;
   vis.session_id = "s1";
-  vis.diagnostics = {{"cone_radius", 0.05}, {"cone_length", INFINITY}};
+  vis.diagnostics = {{std::string(diagnostic_keys::cone_radius), 0.05},
+                     {std::string(diagnostic_keys::cone_length), INFINITY}};
   vis.lines = {DisplaySegment{{1, 1, 1}, {1, 1, 2}, -1, 3}};
   ASSERT_TRUE(model.add_display(vis, now));
 
   AgentDisplayData attraction;
   attraction.agent_id = description_->agents[agent_index("attraction")].id;
   attraction.session_id = "s1";
-  attraction.diagnostics = {{"distance", 1.5}};
+  attraction.diagnostics = {{std::string(diagnostic_keys::distance), 1.5}};
   ASSERT_TRUE(model.add_display(attraction, now));
 
   AgentDisplayData foreign = vis;
