@@ -20,16 +20,9 @@ namespace dmu {
 
 namespace {
 
-using agent_params::actor_index;
-using agent_params::checked_params;
-using agent_params::find_viewer;
-using agent_params::named_target;
-using agent_params::param_number;
-using agent_params::target_position;
-using agent_params::Viewer;
-
 std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
                                                 const AgentSpec& spec) {
+  using namespace agent_params;
   const YAML::Node params = checked_params(spec);
   AttractionParams p;
   const std::size_t ai = actor_index(d, spec);
@@ -69,23 +62,8 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
     p.target_z = d.model.targets[*ti].z;
     p.target_orientation = d.model.targets[*ti].orientation;
   }
-  if (const auto via = params["via"]) {
-    if (!via.IsSequence())
-      throw AgentConfigError("agent '" + spec.id + "': via must be a list of target names");
-    for (const auto& v : via) {
-      const auto name = v.IsScalar() ? v.as<std::string>() : std::string();
-      const auto vi = d.model.target_index(name);
-      if (!vi)
-        throw AgentConfigError("agent '" + spec.id + "': via names unknown target '" + name + "'");
-      const Target& t = d.model.targets[*vi];
-      p.via.push_back({t.x, t.y, t.z});
-    }
-  }
-  if (params["via_tolerance"]) {
-    p.via_tolerance = param_number(spec, params["via_tolerance"], "via_tolerance");
-    if (p.via_tolerance <= 0)
-      throw AgentConfigError("agent '" + spec.id + "': via_tolerance must be > 0");
-  }
+  for (const Target* t : target_list(d, spec, params, "via")) p.via.push_back({t->x, t->y, t->z});
+  p.via_tolerance = optional_number(spec, params, "via_tolerance").value_or(p.via_tolerance);
   auto driven = [&](const char* name) -> std::optional<std::size_t> {
     for (const auto& dof : spec.dofs)
       if (dof == name) return actor.dof_index(name);
@@ -119,15 +97,10 @@ std::unique_ptr<AgentAlgorithm> make_attraction(const SessionDescription& d,
     if (p.rpy_driven[k] && actor.dofs[*p.rpy_dofs[k]].kind != DofKind::Rotational)
       throw AgentConfigError("agent '" + spec.id + "': DOF '" + actor.dofs[*p.rpy_dofs[k]].name +
                              "' must be rotational");
-  if (params["standoff"]) {
-    p.standoff = param_number(spec, params["standoff"], "standoff");
-    if (p.standoff < 0) throw AgentConfigError("agent '" + spec.id + "': standoff must be >= 0");
-  }
-  if (params["position_deadband"])
-    p.position_deadband = param_number(spec, params["position_deadband"], "position_deadband");
-  if (params["heading_deadband"])
-    p.heading_deadband =
-        param_number(spec, params["heading_deadband"], "heading_deadband") * std::numbers::pi / 180;
+  p.standoff = optional_number(spec, params, "standoff").value_or(p.standoff);
+  p.position_deadband = optional_number(spec, params, "position_deadband");
+  if (const auto degrees = optional_number(spec, params, "heading_deadband"))
+    p.heading_deadband = *degrees * std::numbers::pi / 180;
   return std::make_unique<AttractionAgent>(p);
 }
 

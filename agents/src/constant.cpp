@@ -19,15 +19,8 @@ namespace dmu {
 
 namespace {
 
-using agent_params::checked_params;
-using agent_params::find_viewer;
-using agent_params::named_target;
-using agent_params::param_number;
-using agent_params::target_position;
-using agent_params::Viewer;
-
 std::unique_ptr<AgentAlgorithm> make_constant(const SessionDescription& d, const AgentSpec& spec) {
-  const YAML::Node params = checked_params(spec);
+  const YAML::Node params = agent_params::checked_params(spec);
   const YAML::Node delta = params["delta"];
   if (!delta || !delta.IsMap() || delta.size() == 0)
     throw AgentConfigError("agent '" + spec.id +
@@ -39,7 +32,7 @@ std::unique_ptr<AgentAlgorithm> make_constant(const SessionDescription& d, const
     for (const auto& a : spec.dofs) allowed = allowed || a == dof;
     if (!allowed)
       throw AgentConfigError("agent '" + spec.id + "' (constant): may not drive DOF '" + dof + "'");
-    out.emplace_back(dof, param_number(spec, kv.second, "delta." + dof));
+    out.emplace_back(dof, agent_params::param_number(spec, kv.second, "delta." + dof));
   }
   (void)d;
   return std::make_unique<ConstantAgent>(std::move(out));

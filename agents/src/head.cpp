@@ -20,14 +20,8 @@ namespace dmu {
 
 namespace {
 
-using agent_params::checked_params;
-using agent_params::find_viewer;
-using agent_params::named_target;
-using agent_params::param_number;
-using agent_params::target_position;
-using agent_params::Viewer;
-
 HeadParams read_head(const SessionDescription& d, const AgentSpec& spec) {
+  using namespace agent_params;
   const YAML::Node params = checked_params(spec);
   const Viewer v = find_viewer(d, spec, params);
   const Actor& actor = d.model.actors[v.actor];
@@ -37,12 +31,9 @@ HeadParams read_head(const SessionDescription& d, const AgentSpec& spec) {
   p.target = v.target;
   const YAML::Node comfort = params["comfort"];
   for (const auto& name : spec.dofs) {
-    const auto di = actor.dof_index(name);
-    if (!di || *di < actor.root_dof_count())
-      throw AgentConfigError("agent '" + spec.id + "' (head): '" + name + "' is not a joint of '" +
-                             actor.name + "'");
-    p.dofs.push_back(*di);
-    const Dof& dof = actor.dofs[*di];
+    const std::size_t di = joint_index(spec, actor, name);
+    p.dofs.push_back(di);
+    const Dof& dof = actor.dofs[di];
     std::pair<double, double> range{dof.lower, dof.upper};
     if (comfort && comfort[name]) {
       const YAML::Node r = comfort[name];

@@ -20,41 +20,20 @@ namespace dmu {
 
 namespace {
 
-using agent_params::actor_index;
-using agent_params::checked_params;
-using agent_params::find_viewer;
-using agent_params::named_target;
-using agent_params::param_number;
-using agent_params::target_position;
-using agent_params::Viewer;
-
 std::unique_ptr<AgentAlgorithm> make_ik(const SessionDescription& d, const AgentSpec& spec) {
+  using namespace agent_params;
   const YAML::Node params = checked_params(spec);
-  const std::size_t ai = actor_index(d, spec);
+  const std::size_t ai = articulated_actor_index(d, spec);
   const Actor& actor = d.model.actors[ai];
-  if (!actor.kinematics)
-    throw AgentConfigError("agent '" + spec.id + "' (ik): actor '" + actor.name +
-                           "' has no kinematic model (give it a urdf)");
   IkAgentParams p;
   p.actor = ai;
-  const std::string link = params["link"] ? params["link"].as<std::string>() : "tool";
-  const auto li = actor.kinematics->link_index(link);
-  if (!li)
-    throw AgentConfigError("agent '" + spec.id + "': actor '" + actor.name + "' has no link '" +
-                           link + "'");
-  p.target.link = *li;
-  auto vector3 = [&](const char* key) {
-    const YAML::Node n = params[key];
-    if (!n.IsSequence() || n.size() != 3)
-      throw AgentConfigError("agent '" + spec.id + "': " + key + " must be [x, y, z]");
-    return Eigen::Vector3d(param_number(spec, n[0], key), param_number(spec, n[1], key),
-                           param_number(spec, n[2], key));
-  };
-  if (params["point"]) p.target.point = vector3("point");
+  p.target.link = link_index(spec, actor, name_or(params, "link", "tool"));
+  if (params["point"]) p.target.point = vector3(spec, params, "point");
   if (params["axis"] || params["direction"]) {
     if (!(params["axis"] && params["direction"]))
       throw AgentConfigError("agent '" + spec.id + "': axis and direction go together");
-    const Eigen::Vector3d axis = vector3("axis"), direction = vector3("direction");
+    const Eigen::Vector3d axis = vector3(spec, params, "axis"),
+                          direction = vector3(spec, params, "direction");
     if (!(axis.norm() > 0 && direction.norm() > 0))
       throw AgentConfigError("agent '" + spec.id + "': axis and direction must not be zero");
     p.target.link_axis = axis.normalized();
@@ -68,41 +47,23 @@ std::unique_ptr<AgentAlgorithm> make_ik(const SessionDescription& d, const Agent
     if (!oi || *oi == ai)
       throw AgentConfigError("agent '" + spec.id + "': on names no other actor ('" + name + "')");
     p.on_actor = *oi;
-    if (params["on_point"]) p.on_point = vector3("on_point");
+    if (params["on_point"]) p.on_point = vector3(spec, params, "on_point");
   } else {
     p.target.position = target_position(d, spec, params);
   }
-  if (params["tolerance"]) {
-    p.tolerance = param_number(spec, params["tolerance"], "tolerance");
-    if (!(*p.tolerance > 0))
-      throw AgentConfigError("agent '" + spec.id + "': tolerance must be > 0");
-  }
-  if (params["orientation_tolerance"]) {
-    p.orientation_tolerance =
-        param_number(spec, params["orientation_tolerance"], "orientation_tolerance") *
-        std::numbers::pi / 180;
+  p.tolerance = optional_number(spec, params, "tolerance");
+  if (const auto degrees = optional_number(spec, params, "orientation_tolerance")) {
+    p.orientation_tolerance = *degrees * std::numbers::pi / 180;
     p.has_orientation_tolerance = true;
-    if (!(p.orientation_tolerance > 0))
-      throw AgentConfigError("agent '" + spec.id + "': orientation_tolerance must be > 0");
   }
-  if (params["reach"]) {
-    p.reach = param_number(spec, params["reach"], "reach");
-    if (!(*p.reach > 0)) throw AgentConfigError("agent '" + spec.id + "': reach must be > 0");
-  }
-  if (params["damping"]) {
-    p.options.damping = param_number(spec, params["damping"], "damping");
-    if (!(p.options.damping >= 0))
-      throw AgentConfigError("agent '" + spec.id + "': damping must be >= 0");
-  }
+  p.reach = optional_number(spec, params, "reach");
+  p.options.damping = optional_number(spec, params, "damping").value_or(p.options.damping);
   for (const auto& name : spec.dofs) {
-    const auto di = actor.dof_index(name);
-    if (!di || *di < actor.root_dof_count())
-      throw AgentConfigError("agent '" + spec.id + "' (ik): '" + name + "' is not a joint of '" +
-                             actor.name + "'");
-    if (actor.dofs[*di].kind != DofKind::Rotational)
+    const std::size_t di = joint_index(spec, actor, name);
+    if (actor.dofs[di].kind != DofKind::Rotational)
       throw AgentConfigError("agent '" + spec.id + "' (ik): joint '" + name +
                              "' is not revolute (the step is normalised to delta_or)");
-    p.dofs.push_back(*di);
+    p.dofs.push_back(di);
   }
   if (p.dofs.empty()) throw AgentConfigError("agent '" + spec.id + "' (ik): drives no joint");
   return std::make_unique<IkAgent>(d, std::move(p));

@@ -254,12 +254,9 @@ std::string OperatorAgent::status_message() const {
 OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
   using namespace agent_params;
   const AgentSpec& spec = d.agents.at(agent);
-  const YAML::Node params = parse_params(spec);
-  check_schema(spec, params);
+  const YAML::Node params = checked_params(spec);
   OperatorParams p;
-  const auto ai = d.model.actor_index(spec.actor);
-  if (!ai) throw AgentConfigError("agent '" + spec.id + "': unknown actor '" + spec.actor + "'");
-  p.actor = *ai;
+  p.actor = actor_index(d, spec);
   if (params["map"]) {
     try {
       p.mapping.axes = parse_bindings(params["map"].as<std::string>());
@@ -273,21 +270,10 @@ OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
                              "' (operator): none of its DOFs (x y z roll pitch yaw theta) has a "
                              "natural device axis; give params.map");
   }
-  if (params["dead_zone"]) {
-    p.mapping.dead_zone = param_number(spec, params["dead_zone"], "dead_zone");
-    if (p.mapping.dead_zone < 0)
-      throw AgentConfigError("agent '" + spec.id + "': dead_zone must be >= 0");
-  }
-  if (params["sensitivity"]) {
-    p.mapping.sensitivity = param_number(spec, params["sensitivity"], "sensitivity");
-    if (p.mapping.sensitivity <= 0)
-      throw AgentConfigError("agent '" + spec.id + "': sensitivity must be > 0");
-  }
-  if (params["crosstalk"]) {
-    p.mapping.crosstalk = param_number(spec, params["crosstalk"], "crosstalk");
-    if (p.mapping.crosstalk < 0 || p.mapping.crosstalk >= 1)
-      throw AgentConfigError("agent '" + spec.id + "': crosstalk must be in [0, 1)");
-  }
+  p.mapping.dead_zone = optional_number(spec, params, "dead_zone").value_or(p.mapping.dead_zone);
+  p.mapping.sensitivity =
+      optional_number(spec, params, "sensitivity").value_or(p.mapping.sensitivity);
+  p.mapping.crosstalk = optional_number(spec, params, "crosstalk").value_or(p.mapping.crosstalk);
   auto button = [&](const char* key, std::optional<int>& out) {
     if (!params[key]) return;
     const double v = param_number(spec, params[key], key);
@@ -301,25 +287,12 @@ OperatorParams operator_params(const SessionDescription& d, std::size_t agent) {
   };
   button("place_button", p.mapping.place_button);
   button("next_button", p.mapping.next_button);
-  if (const auto targets = params["targets"]) {
-    if (!targets.IsSequence())
-      throw AgentConfigError("agent '" + spec.id + "': targets must be a list of target names");
-    for (const auto& t : targets) {
-      const auto name = t.IsScalar() ? t.as<std::string>() : std::string();
-      const auto ti = d.model.target_index(name);
-      if (!ti)
-        throw AgentConfigError("agent '" + spec.id + "': targets names unknown target '" + name +
-                               "'");
-      const Target& target = d.model.targets[*ti];
-      p.targets.emplace_back(name, std::array<double, 3>{target.x, target.y, target.z});
-      p.target_orientations.push_back(target.orientation);
-    }
+  for (const Target* t : target_list(d, spec, params, "targets")) {
+    p.targets.emplace_back(t->name, std::array<double, 3>{t->x, t->y, t->z});
+    p.target_orientations.push_back(t->orientation);
   }
-  p.tolerance = d.goal ? d.goal->tolerance : 0.05;
-  if (params["tolerance"]) {
-    p.tolerance = param_number(spec, params["tolerance"], "tolerance");
-    if (p.tolerance <= 0) throw AgentConfigError("agent '" + spec.id + "': tolerance must be > 0");
-  }
+  p.tolerance =
+      optional_number(spec, params, "tolerance").value_or(d.goal ? d.goal->tolerance : 0.05);
   p.orientation_tolerance = d.goal ? d.goal->orientation_tolerance : kDefaultOrientationTolerance;
   if (params["orientation_tolerance"]) {
     p.orientation_tolerance =

@@ -20,61 +20,24 @@ namespace dmu {
 
 namespace {
 
-using agent_params::actor_index;
-using agent_params::checked_params;
-using agent_params::find_viewer;
-using agent_params::named_target;
-using agent_params::param_number;
-using agent_params::target_position;
-using agent_params::Viewer;
-
 std::unique_ptr<AgentAlgorithm> make_repulsion(const SessionDescription& d, const AgentSpec& spec) {
+  using namespace agent_params;
   const YAML::Node params = checked_params(spec);
   const std::size_t ai = actor_index(d, spec);
   const Actor& actor = d.model.actors[ai];
   RepulsionParams rp;
-  if (params["mode"]) {
-    const auto mode = params["mode"].as<std::string>();
-    if (mode == "clearance")
-      rp.mode = RepulsionParams::Mode::Clearance;
-    else if (mode == "line")
-      rp.mode = RepulsionParams::Mode::Line;
-    else
-      throw AgentConfigError("agent '" + spec.id + "': mode must be clearance or line, not '" +
-                             mode + "'");
-  }
-  if (params["safety_distance"]) {
-    rp.safety_distance = param_number(spec, params["safety_distance"], "safety_distance");
-    if (*rp.safety_distance <= 0)
-      throw AgentConfigError("agent '" + spec.id + "': safety_distance must be > 0 (metres)");
-  }
-  if (params["gain"]) {
-    rp.gain = param_number(spec, params["gain"], "gain");
-    if (rp.gain <= 0) throw AgentConfigError("agent '" + spec.id + "': gain must be > 0");
-  }
-  if (params["max_weight"]) {
-    rp.max_weight = param_number(spec, params["max_weight"], "max_weight");
-    if (rp.max_weight < 1 || rp.max_weight > Limits{}.max_weight)
-      throw AgentConfigError("agent '" + spec.id + "': max_weight must be in [1, " +
-                             std::to_string(Limits{}.max_weight) + "]");
-  }
-  std::optional<double> step_t, step_r;
-  if (params["step_translation"]) {
-    step_t = param_number(spec, params["step_translation"], "step_translation");
-    if (*step_t <= 0)
-      throw AgentConfigError("agent '" + spec.id + "': step_translation must be > 0");
-  }
-  if (params["step_rotation"]) {
-    step_r = param_number(spec, params["step_rotation"], "step_rotation") * std::numbers::pi / 180;
-    if (*step_r <= 0) throw AgentConfigError("agent '" + spec.id + "': step_rotation must be > 0");
-  }
+  if (name_or(params, "mode", "clearance") == "line") rp.mode = RepulsionParams::Mode::Line;
+  rp.safety_distance = optional_number(spec, params, "safety_distance");
+  rp.gain = optional_number(spec, params, "gain").value_or(rp.gain);
+  rp.max_weight = optional_number(spec, params, "max_weight").value_or(rp.max_weight);
+  const std::optional<double> step_t = optional_number(spec, params, "step_translation");
+  std::optional<double> step_r = optional_number(spec, params, "step_rotation");
+  if (step_r) step_r = *step_r * std::numbers::pi / 180;
   std::vector<std::size_t> dofs;
   std::vector<std::optional<double>> steps;
   for (const auto& name : spec.dofs) {
-    const auto di = actor.dof_index(name);
-    if (!di) throw AgentConfigError("agent '" + spec.id + "': unknown DOF '" + name + "'");
-    dofs.push_back(*di);
-    steps.push_back(actor.dofs[*di].kind == DofKind::Translational ? step_t : step_r);
+    dofs.push_back(dof_index(spec, actor, name));
+    steps.push_back(actor.dofs[dofs.back()].kind == DofKind::Translational ? step_t : step_r);
   }
   auto agent = std::make_unique<RepulsionAgent>(d, ai, std::move(dofs), std::move(steps), rp);
   if (!agent->collision().has_geometry())

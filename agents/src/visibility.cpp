@@ -23,14 +23,8 @@ namespace {
 // The default difference step on rotational DOFs, degrees.
 constexpr double kStepRotationDegrees = 3.0;
 
-using agent_params::checked_params;
-using agent_params::find_viewer;
-using agent_params::named_target;
-using agent_params::param_number;
-using agent_params::target_position;
-using agent_params::Viewer;
-
 VisibilityParams read_visibility(const SessionDescription& d, const AgentSpec& spec) {
+  using namespace agent_params;
   const YAML::Node params = checked_params(spec);
   const Viewer v = find_viewer(d, spec, params);
   const Actor& actor = d.model.actors[v.actor];
@@ -39,26 +33,21 @@ VisibilityParams read_visibility(const SessionDescription& d, const AgentSpec& s
   p.eye_link = v.eye_link;
   p.target = v.target;
   p.target_body = named_target(d, spec, params).body;
-  if (params["cone_min"]) p.cone_min = param_number(spec, params["cone_min"], "cone_min");
-  if (params["cone_max"]) p.cone_max = param_number(spec, params["cone_max"], "cone_max");
+  p.cone_min = optional_number(spec, params, "cone_min").value_or(p.cone_min);
+  p.cone_max = optional_number(spec, params, "cone_max").value_or(p.cone_max);
   if (!(p.cone_min > 0 && p.cone_min <= p.cone_max))
     throw AgentConfigError("agent '" + spec.id + "': need 0 < cone_min <= cone_max");
   // Differences at the cone's scale: a step far below it follows the triangulation and the
   // sight lines' discrete crossings, not the view.
-  const double step_t = params["step_translation"]
-                            ? param_number(spec, params["step_translation"], "step_translation")
-                            : p.cone_min;
+  const double step_t = optional_number(spec, params, "step_translation").value_or(p.cone_min);
   const double step_r =
-      (params["step_rotation"] ? param_number(spec, params["step_rotation"], "step_rotation")
-                               : kStepRotationDegrees) *
+      optional_number(spec, params, "step_rotation").value_or(kStepRotationDegrees) *
       std::numbers::pi / 180;
   if (!(step_t > 0 && step_r > 0))
     throw AgentConfigError("agent '" + spec.id + "': steps must be > 0");
   for (const auto& name : spec.dofs) {
-    const auto di = actor.dof_index(name);
-    if (!di) throw AgentConfigError("agent '" + spec.id + "': unknown DOF '" + name + "'");
-    p.dofs.push_back(*di);
-    p.steps.push_back(actor.dofs[*di].kind == DofKind::Translational ? step_t : step_r);
+    p.dofs.push_back(dof_index(spec, actor, name));
+    p.steps.push_back(actor.dofs[p.dofs.back()].kind == DofKind::Translational ? step_t : step_r);
   }
   return p;
 }
