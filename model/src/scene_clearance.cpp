@@ -7,20 +7,11 @@
 #include <cassert>
 
 #include "dmu/model/kinematics.hpp"
+#include "dmu/model/scene_collision.hpp"
 
 namespace dmu {
 
 namespace {
-
-// The frame a body hangs from: 0 for a rigid actor's root, else its link's index.
-std::size_t body_frame(const Actor& actor, const Body& body) {
-  if (!actor.kinematics || body.link.empty()) return 0;
-  const auto link = actor.kinematics->link_index(body.link);
-  if (!link)
-    throw GeometryError("body '" + body.name + "' hangs from unknown link '" + body.link +
-                        "' of actor '" + actor.name + "'");
-  return *link;
-}
 
 bool names(const Body& b, const Body& other) {
   for (const auto& n : b.may_touch)

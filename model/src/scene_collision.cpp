@@ -9,10 +9,7 @@
 
 namespace dmu {
 
-namespace {
-
-// The frame a body hangs from: 0 for a rigid actor's root, else its link's index.
-std::size_t frame_of(const Actor& actor, const Body& body) {
+std::size_t body_frame(const Actor& actor, const Body& body) {
   if (!actor.kinematics || body.link.empty()) return 0;
   const auto link = actor.kinematics->link_index(body.link);
   if (!link)
@@ -20,8 +17,6 @@ std::size_t frame_of(const Actor& actor, const Body& body) {
                         "' of actor '" + actor.name + "'");
   return *link;
 }
-
-}  // namespace
 
 int BodyRanges::body_of(std::uint32_t triangle) const {
   auto it = std::upper_bound(ranges_.begin(), ranges_.end(), triangle,
@@ -50,7 +45,7 @@ ActorCollision::ActorCollision(const SceneModel& model, std::size_t actor)
     if (body.actor.empty())
       statics.add(body, static_cast<int>(b));
     else if (const auto a = model.actor_index(body.actor))
-      by_frame[{*a, frame_of(model.actors[*a], body)}].add(body, static_cast<int>(b));
+      by_frame[{*a, body_frame(model.actors[*a], body)}].add(body, static_cast<int>(b));
   }
   std::vector<std::vector<const Body*>> part_bodies, obstacle_bodies;  // during construction
   for (auto& [key, entry] : by_frame) {
@@ -88,7 +83,7 @@ ActorCollision::ActorCollision(const SceneModel& model, std::size_t actor)
     for (const Body& body : model.bodies)
       if (body.actor == model.actors[a].name) {
         meshes.push_back(body.mesh.get());
-        frames.push_back(frame_of(model.actors[a], body));
+        frames.push_back(body_frame(model.actors[a], body));
       }
     if (!meshes.empty()) levers_[a] = levers_of(model.actors[a], meshes, frames);
   }
@@ -121,29 +116,10 @@ double ActorCollision::reach(const std::vector<Eigen::Isometry3d>& frames) const
   return r;
 }
 
-CollisionResult ActorCollision::evaluate(const Configuration& q, bool want_segments) const {
-  CollisionResult total;
-  if (parts_.empty()) return total;
-  std::vector<Eigen::Isometry3d> frames;
-  frame_poses(actors_[actor_], q[actor_], frames);
-  for (const auto& o : obstacles_) {
-    const Eigen::Isometry3d opose = obstacle_pose(o, q);
-    const std::size_t i = static_cast<std::size_t>(&o - obstacles_.data());
-    for (const auto& p : parts_) {
-      if (allowed(static_cast<std::size_t>(&p - parts_.data()), i)) continue;
-      auto r = collision_length(p.model, frames[p.frame], o.model, opose, want_segments);
-      total.length += r.length;
-      total.crossing_pairs += r.crossing_pairs;
-      total.touching_pairs += r.touching_pairs;
-      for (auto& s : r.segments) total.segments.push_back(s);
-    }
-  }
-  return total;
-}
-
-std::vector<ContactSegment> ActorCollision::contact_lines(const Configuration& q) const {
-  std::vector<ContactSegment> lines;
-  if (parts_.empty()) return lines;
+template <class Visit>
+void ActorCollision::for_each_pair(const Configuration& q, bool want_segments,
+                                   Visit&& visit) const {
+  if (parts_.empty()) return;
   std::vector<Eigen::Isometry3d> frames;
   frame_poses(actors_[actor_], q[actor_], frames);
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
@@ -151,13 +127,35 @@ std::vector<ContactSegment> ActorCollision::contact_lines(const Configuration& q
     const Eigen::Isometry3d opose = obstacle_pose(o, q);
     for (std::size_t p = 0; p < parts_.size(); ++p) {
       if (allowed(p, i)) continue;
-      const auto r = collision_length(parts_[p].model, frames[parts_[p].frame], o.model, opose,
-                                      /*want_segments=*/true);
-      for (const auto& s : r.segments)
-        lines.push_back(ContactSegment{s.a, s.b, parts_[p].bodies.body_of(s.triangle_a),
-                                       o.bodies.body_of(s.triangle_b)});
+      const Part& part = parts_[p];
+      visit(part, frames[part.frame], o, opose,
+            collision_length(part.model, frames[part.frame], o.model, opose, want_segments));
     }
   }
+}
+
+CollisionResult ActorCollision::evaluate(const Configuration& q, bool want_segments) const {
+  CollisionResult total;
+  for_each_pair(q, want_segments,
+                [&](const Part&, const Eigen::Isometry3d&, const Obstacle&,
+                    const Eigen::Isometry3d&, CollisionResult r) {
+                  total.length += r.length;
+                  total.crossing_pairs += r.crossing_pairs;
+                  total.touching_pairs += r.touching_pairs;
+                  for (auto& s : r.segments) total.segments.push_back(s);
+                });
+  return total;
+}
+
+std::vector<ContactSegment> ActorCollision::contact_lines(const Configuration& q) const {
+  std::vector<ContactSegment> lines;
+  for_each_pair(q, /*want_segments=*/true,
+                [&](const Part& part, const Eigen::Isometry3d&, const Obstacle& o,
+                    const Eigen::Isometry3d&, const CollisionResult& r) {
+                  for (const auto& s : r.segments)
+                    lines.push_back(ContactSegment{s.a, s.b, part.bodies.body_of(s.triangle_a),
+                                                   o.bodies.body_of(s.triangle_b)});
+                });
   return lines;
 }
 
@@ -270,29 +268,21 @@ std::array<Eigen::Vector3d, 3> posed_triangle(const Mesh& m, std::uint32_t t,
 
 double ActorCollision::depth(const Configuration& q, int* body_a, int* body_b) const {
   double deepest = 0.0;
-  if (parts_.empty()) return deepest;
-  std::vector<Eigen::Isometry3d> frames;
-  frame_poses(actors_[actor_], q[actor_], frames);
-  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    const Obstacle& o = obstacles_[i];
-    const Eigen::Isometry3d opose = obstacle_pose(o, q);
-    for (std::size_t p = 0; p < parts_.size(); ++p) {
-      if (allowed(p, i)) continue;
-      const Part& part = parts_[p];
-      const auto r = collision_length(part.model, frames[part.frame], o.model, opose, true);
-      for (const auto& s : r.segments) {
-        if (s.kind != ContactKind::Crossing) continue;
-        const auto ta = posed_triangle(part.model.mesh(), s.triangle_a, frames[part.frame]);
-        const auto tb = posed_triangle(o.model.mesh(), s.triangle_b, opose);
-        const double d = std::min(behind(ta, tb), behind(tb, ta));
-        if (d > deepest || (body_a && *body_a < 0)) {
-          deepest = std::max(deepest, d);
-          if (body_a) *body_a = part.bodies.body_of(s.triangle_a);
-          if (body_b) *body_b = o.bodies.body_of(s.triangle_b);
-        }
-      }
-    }
-  }
+  for_each_pair(q, /*want_segments=*/true,
+                [&](const Part& part, const Eigen::Isometry3d& pose, const Obstacle& o,
+                    const Eigen::Isometry3d& opose, const CollisionResult& r) {
+                  for (const auto& s : r.segments) {
+                    if (s.kind != ContactKind::Crossing) continue;
+                    const auto ta = posed_triangle(part.model.mesh(), s.triangle_a, pose);
+                    const auto tb = posed_triangle(o.model.mesh(), s.triangle_b, opose);
+                    const double d = std::min(behind(ta, tb), behind(tb, ta));
+                    if (d > deepest || (body_a && *body_a < 0)) {
+                      deepest = std::max(deepest, d);
+                      if (body_a) *body_a = part.bodies.body_of(s.triangle_a);
+                      if (body_b) *body_b = o.bodies.body_of(s.triangle_b);
+                    }
+                  }
+                });
   return deepest;
 }
 

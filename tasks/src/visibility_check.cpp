@@ -11,21 +11,6 @@
 
 namespace dmu {
 
-namespace {
-
-// The frame a body hangs from: 0 for a rigid actor's root, else its link's index (as
-// ActorCollision has it).
-std::size_t body_frame(const Actor& actor, const Body& body) {
-  if (!actor.kinematics || body.link.empty()) return 0;
-  const auto link = actor.kinematics->link_index(body.link);
-  if (!link)
-    throw GeometryError("body '" + body.name + "' hangs from unknown link '" + body.link +
-                        "' of actor '" + actor.name + "'");
-  return *link;
-}
-
-}  // namespace
-
 VisibilityCheck::VisibilityCheck(const SceneModel& model, const VisibilityTask& task)
     : actors_(model.actors),
       actor_(*model.actor_index(task.actor)),

@@ -11,6 +11,10 @@
 
 namespace dmu {
 
+// The frame a body hangs from: 0 for a rigid actor's root, else its link's index in the actor's
+// kinematic model (a GeometryError for a link the model does not have).
+std::size_t body_frame(const Actor& actor, const Body& body);
+
 struct CollisionGradient {
   double length = 0.0;              // l at q
   std::size_t crossing_pairs = 0;   // at q
@@ -120,6 +124,10 @@ class ActorCollision {
   bool allowed(std::size_t p, std::size_t i) const { return allowed_[i * parts_.size() + p]; }
   std::vector<char> allowed_;  // obstacles x parts
   Eigen::Isometry3d obstacle_pose(const Obstacle& o, const Configuration& q) const;
+  // visit(part, its pose, obstacle, its pose, their collision_length) for every pair evaluated
+  // at q, obstacles outer, parts inner (the order the sums depend on).
+  template <class Visit>
+  void for_each_pair(const Configuration& q, bool want_segments, Visit&& visit) const;
   // Largest distance of a point of the actor from its root origin, at q.
   double reach(const std::vector<Eigen::Isometry3d>& frames) const;
   // Motion bound of any actor's frame-hung part (per actor, computed from the model).
