@@ -1165,8 +1165,10 @@ struct JournalReader::Impl {
 };
 
 namespace {
-std::int64_t range_bound(std::uint64_t tick) {
-  return static_cast<std::int64_t>(std::min(tick, kMaxTick));
+// The ticks from..to (inclusive) as a range query's ?1 and ?2.
+void bind_range(sqlite3_stmt* st, std::uint64_t from, std::uint64_t to) {
+  bind(st, 1, static_cast<std::int64_t>(std::min(from, kMaxTick)));
+  bind(st, 2, static_cast<std::int64_t>(std::min(to, kMaxTick)));
 }
 }  // namespace
 
@@ -1287,8 +1289,7 @@ std::vector<Contribution> JournalReader::contributions(std::uint64_t from, std::
   std::vector<std::int64_t> ids;
   {
     const Use use(r.contributions);
-    bind(*use, 1, range_bound(from));
-    bind(*use, 2, range_bound(to));
+    bind_range(*use, from, to);
     while (step_row(db, r.file, *use, "reading contributions")) {
       sqlite3_stmt* s = *use;
       Contribution c;
@@ -1317,8 +1318,7 @@ std::vector<JournalControl> JournalReader::controls(std::uint64_t from, std::uin
   Impl& r = *impl_;
   std::vector<JournalControl> out;
   const Use use(r.controls);
-  bind(*use, 1, range_bound(from));
-  bind(*use, 2, range_bound(to));
+  bind_range(*use, from, to);
   while (step_row(r.db.get(), r.file, *use, "reading controls")) {
     sqlite3_stmt* s = *use;
     JournalControl jc;
@@ -1355,8 +1355,7 @@ std::vector<EventData> JournalReader::events(std::uint64_t from, std::uint64_t t
   Impl& r = *impl_;
   std::vector<EventData> out;
   const Use use(r.events);
-  bind(*use, 1, range_bound(from));
-  bind(*use, 2, range_bound(to));
+  bind_range(*use, from, to);
   while (step_row(r.db.get(), r.file, *use, "reading events")) {
     sqlite3_stmt* s = *use;
     EventData e;
