@@ -23,7 +23,7 @@ configure_file(src/builtin_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_s
 dmu_library(scenario SOURCES ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp src/scenario.cpp
   src/ompl_import.cpp
   PUBLIC dmu::agents dmu::blackboard dmu::tasks dmu::protocol dmu::model yaml-cpp
-  PRIVATE assimp::assimp)
+  PRIVATE dmu::common assimp::assimp)
 if(DMU_BUILD_TESTS)
   add_subdirectory(test)
 endif()
