@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -121,27 +122,51 @@ TEST(ExampleDoc, QuotesTheExampleFilesAsTheyAre) {
   }
 }
 
-// What `dmu-agent hold --help` prints (agents/main.cpp: describe_kind and a newline).
-TEST(ExampleDoc, ShowsTheHelpDmuAgentPrints) {
-  const std::string quoted = block_after(document(), "output: dmu-agent hold --help");
-  ASSERT_FALSE(quoted.empty());
-  EXPECT_EQ(quoted, "$ build/agents/dmu-agent hold --help\n" + describe_kind(hold()) + "\n");
+// An excerpt is lines of the file, one after the other.
+TEST(ExampleDoc, QuotesExcerptsOfTheExampleFilesAsTheyAre) {
+  const std::string doc = document();
+  for (const std::string file :
+       {"docs/examples/hold/hold.yaml", "docs/examples/hold/test_hold.cpp"}) {
+    SCOPED_TRACE(file);
+    const std::string quoted = block_after(doc, "excerpt: " + file);
+    ASSERT_FALSE(quoted.empty()) << "no <!-- excerpt: " << file << " --> block";
+    EXPECT_NE(read(kSource / file).find(quoted), std::string::npos)
+        << "not lines of " << file << ":\n"
+        << quoted;
+  }
 }
 
-// The refusal of the misspelt parameter the document shows is the schema's (the parser puts
-// the file, line and column before it).
+// What `dmu-agent hold --help` prints first (agents/main.cpp: describe_kind and a newline,
+// then the options).
+TEST(ExampleDoc, ShowsTheHelpDmuAgentPrints) {
+  const std::string quoted = block_after(document(), "output: dmu-agent hold --help");
+  const std::string expected =
+      "$ build/agents/dmu-agent hold --help\n" + describe_kind(hold()) + "\n";
+  EXPECT_EQ(quoted.substr(0, expected.size()), expected);
+}
+
+// The refusal the document shows is the schema's, at the line and column of the misspelt key
+// (the parser puts them and the agent before the schema's message); the misspelt scenario is
+// the walk-through's with that one word changed.
 TEST(ExampleDoc, ShowsTheRefusalOfAMisspeltParameter) {
   const std::string quoted = block_after(document(), "output: dmu-blackboard --check");
   ASSERT_FALSE(quoted.empty());
-  const auto problem = check_params(hold(), YAML::Load("{dedband: 0.05}"));
+  const std::string good = read(kSource / "docs/examples/hold/hold.yaml");
+  const std::string bad = read(kSource / "docs/examples/hold/hold-misspelt.yaml");
+  const auto at = bad.find("dedband");
+  ASSERT_NE(at, std::string::npos);
+  std::string fixed = bad;
+  fixed.replace(at, 7, "deadband");
+  EXPECT_EQ(fixed, good) << "hold-misspelt.yaml is hold.yaml with deadband spelt dedband";
+  const std::size_t line = 1 + std::count(bad.begin(), bad.begin() + at, '\n');
+  const std::size_t column = at - bad.rfind('\n', at);  // 1-based
+  const auto problem = check_params(hold(), YAML::Load("{home: 0, dedband: 0.05}"));
   ASSERT_TRUE(problem);
-  EXPECT_NE(quoted.find(":21:23: agent 'hold' (hold): " + problem->message), std::string::npos)
-      << quoted;
-  const std::string scenario = read(kSource / "docs/examples/hold/hold-misspelt.yaml");
-  std::istringstream lines(scenario);
-  std::string line;
-  for (int i = 0; i < 21; ++i) std::getline(lines, line);
-  EXPECT_EQ(line.find("dedband: 0.05"), 22u) << "line 21 column 23 of the scenario: " << line;
+  const std::string expected =
+      "dmu-blackboard: docs/examples/hold/hold-misspelt.yaml:" + std::to_string(line) + ":" +
+      std::to_string(column) + ": agent 'hold' (hold): " + problem->message + "\n";
+  EXPECT_NE(quoted.find(expected), std::string::npos) << "expected " << expected << "in\n"
+                                                      << quoted;
 }
 
 }  // namespace
