@@ -166,6 +166,9 @@ struct Session::Impl {
   // The scenario's task (make_task), judged once per tick; none: the session runs until it
   // stalls, is stopped or reaches max_ticks.
   std::unique_ptr<Task> task;
+  // What the journal kept of the agents' reports for the task (a resumed session), until the
+  // task is made.
+  std::optional<double> restored_report;
   // The whole path: judged tick by tick once the next state is out (off the critical path).
   std::optional<PathMonitor> path;
   std::optional<std::uint64_t> path_judged;  // the last tick judged
@@ -410,7 +413,7 @@ struct Session::Impl {
       if (name.empty()) {
         // One actor, or the goal's / task's: the one a user means without naming it.
         if (bb.model().actors.size() == 1) return 0;
-        const std::string main = task ? task->actor() : std::string();
+        const std::string main = sc.task_actor();
         if (const auto a = bb.model().actor_index(main)) return *a;
         throw std::invalid_argument("name the actor (the scenario has several)");
       }
@@ -639,7 +642,7 @@ struct Session::Impl {
                             result.waypoints_reached,
                             result.controls_applied,
                             result.controls_refused,
-                            task ? task->kept_report() : std::nullopt};
+                            task ? task->kept_report() : restored_report};
   }
 
   // A new journal, or the journal of the session to resume, taken for writing (a second
@@ -693,7 +696,7 @@ struct Session::Impl {
     result.waypoints_reached = t.loop.waypoints_reached;
     result.controls_applied = t.loop.controls_applied;
     result.controls_refused = t.loop.controls_refused;
-    if (task) task->restore_kept_report(t.loop.cone_radius);
+    restored_report = t.loop.cone_radius;
     if (events.is_open())
       for (const auto& e : reader.events(0, t.tick)) {
         events << e.tick << '\t' << to_string(e.kind) << '\t' << printable(e.agent_id) << '\t'
@@ -758,17 +761,6 @@ struct Session::Impl {
     // must leave the results folder as it is.
     if (!s.options_.journal.empty()) acquire_journal();
     open_results();
-    // The actor whose collisions the session reports: the goal's, else the first with a body.
-    for (std::size_t a = 0; a < bb.model().actors.size(); ++a) {
-      if (sc.goal && bb.model().actors[a].name != sc.goal->actor) continue;
-      goal_collision.emplace(bb.model(), a);
-      if (goal_collision->has_geometry()) {
-        collision_actor = a;
-        break;
-      }
-      goal_collision.reset();
-    }
-    task = make_task(sc, bb.model(), goal_collision ? &*goal_collision : nullptr);
     if (s.options_.resume) restore_from_journal();
 
     const SessionDescription d = describe(sc, s.options_.session_id);
@@ -823,6 +815,21 @@ struct Session::Impl {
                           : ""));
     log("session started");
 
+    // The actor whose collisions the session reports (the goal's, else the first with a body)
+    // and the task: made once the agents are in, so that their building (BVHs of a large scene)
+    // does not eat into the agents' start-up timeout. A session that ends before has no
+    // verdict.
+    for (std::size_t a = 0; a < bb.model().actors.size(); ++a) {
+      if (sc.goal && bb.model().actors[a].name != sc.goal->actor) continue;
+      goal_collision.emplace(bb.model(), a);
+      if (goal_collision->has_geometry()) {
+        collision_actor = a;
+        break;
+      }
+      goal_collision.reset();
+    }
+    task = make_task(sc, bb.model(), goal_collision ? &*goal_collision : nullptr);
+    if (task) task->restore_kept_report(restored_report);
     // While an intermediate target is active, progress is the way to it: a detour the operator
     // asked for is not a stall.
     const std::string main_actor = task ? task->actor() : std::string();

@@ -56,6 +56,10 @@ struct Scenario {
   std::vector<Waypoint> waypoints;
   StopCriteria stop;
   Timing timing;
+  // The actor the scenario's task is about (the goal's or the visibility task's); empty: none.
+  std::string task_actor() const {
+    return goal ? goal->actor : visibility ? visibility->actor : std::string();
+  }
 };
 
 // Invalid user input: the message names the file, the place in it and what to change.
