@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -160,19 +161,22 @@ TEST_F(Repulsion, GeometryErrorsNameTheFile) {
                "exactly one of");
   expect_error(with("{name: obstacle,", "{name: obstacle, torus: 1,"), "unknown key 'torus'");
   const auto dir = std::filesystem::temp_directory_path();
-  std::ofstream(dir / "dmu-nan.obj") << "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n";
-  expect_error(with("box: {size: [1, 1, 1]}", "mesh: {file: dmu-nan.obj}"), "dmu-nan.obj");
+  // One file per process: test processes run at once share the temporary directory.
+  const std::string nan_obj = "dmu-nan-" + std::to_string(::getpid()) + ".obj";
+  std::ofstream(dir / nan_obj) << "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n";
+  expect_error(with("box: {size: [1, 1, 1]}", "mesh: {file: " + nan_obj + "}"), nan_obj);
 }
 
 TEST_F(Repulsion, MeshBodiesTakeUnitScaleAndPose) {
   const auto dir = std::filesystem::temp_directory_path();
-  std::ofstream(dir / "dmu-tet.obj") << "v 0 0 0\nv 1000 0 0\nv 0 1000 0\nv 0 0 1000\n"
-                                        "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
+  const std::string tet_obj = "dmu-tet-" + std::to_string(::getpid()) + ".obj";
+  std::ofstream(dir / tet_obj) << "v 0 0 0\nv 1000 0 0\nv 0 1000 0\nv 0 0 1000\n"
+                                  "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n";
   std::string text = kScene;
   const std::string from = "box: {size: [1, 1, 1]}}";
-  text.replace(
-      text.find(from), from.size(),
-      "mesh: {file: dmu-tet.obj, unit: mm, scale: 2}, pose: {xyz: [5, 0, 0], rpy: [0, 0, 90]}}");
+  text.replace(text.find(from), from.size(),
+               "mesh: {file: " + tet_obj +
+                   ", unit: mm, scale: 2}, pose: {xyz: [5, 0, 0], rpy: [0, 0, 90]}}");
   const Scenario t = parse_scenario(text, "t.yaml", dir);
   const Mesh& m = *t.model.bodies[1].mesh;
   // 1000 mm * 2 = 2 m edges; yaw 90° turns +x into +y and +y into -x; then moved to x = 5.

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -175,8 +176,10 @@ TEST(Geometry, OmplProblemsBecomeScenarios) {
   }
   EXPECT_EQ(problems, 5);
   try {
-    std::ofstream(fs::temp_directory_path() / "dmu-bad.cfg") << "[problem]\nrobot = r.dae\n";
-    scenario_from_ompl_cfg(fs::temp_directory_path() / "dmu-bad.cfg");
+    const fs::path cfg =
+        fs::temp_directory_path() / ("dmu-bad-" + std::to_string(::getpid()) + ".cfg");
+    std::ofstream(cfg) << "[problem]\nrobot = r.dae\n";
+    scenario_from_ompl_cfg(cfg);
     FAIL();
   } catch (const ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("has no"), std::string::npos) << e.what();

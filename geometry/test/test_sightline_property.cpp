@@ -15,6 +15,7 @@
 // 0.37 ρ). Zero disagreements are allowed.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -249,7 +250,9 @@ Scene random_scene(std::mt19937& rng) {
 // A scene with an eye that moves freely (x, y, z) and the target, to which the scene's bodies
 // are added.
 Scenario rig() {
-  const fs::path urdf = fs::path(::testing::TempDir()) / "sightline-rig.urdf";
+  const fs::path urdf =
+      fs::path(::testing::TempDir()) /
+      ("sightline-rig-" + std::to_string(::getpid()) + ".urdf");  // one per process
   std::ofstream(urdf) << "<robot name=\"rig\"><link name=\"eye\"/></robot>\n";
   return parse_scenario(R"(name: rig
 delta_pos: 0.01

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -277,7 +278,8 @@ TEST(SceneClearance, CutoffSkipsFarPairs) {
 
 // An articulated actor: each link's body posed by forward kinematics.
 TEST(SceneClearance, ArticulatedLinksArePosed) {
-  const auto dir = std::filesystem::temp_directory_path() / "dmu-test-clearance";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("dmu-test-clearance-" + std::to_string(::getpid()));  // one per process
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "arm.urdf") << R"(<robot name="arm">
   <link name="base"><collision><geometry><box size="0.2 0.2 0.2"/></geometry></collision></link>

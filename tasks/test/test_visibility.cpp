@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -119,7 +120,8 @@ const char* kViewerUrdf = R"(<robot name="viewer">
 Scenario viewer_scene(const std::string& extra, const std::string& actors = "",
                       const std::string& body = ", body: board",
                       const std::string& urdf = kViewerUrdf) {
-  const fs::path file = fs::path(::testing::TempDir()) / "viewer.urdf";
+  const fs::path file = fs::path(::testing::TempDir()) /
+                        ("viewer-" + std::to_string(::getpid()) + ".urdf");  // one per process
   std::ofstream(file) << urdf;
   return parse_scenario(R"(name: viewer
 delta_pos: 0.01
