@@ -2,6 +2,7 @@
 # Runs fastddsgen on each IDL file at build time and compiles the generated type and
 # PubSubType sources into a static library. Generated code lives in the build tree only.
 find_program(FASTDDSGEN_EXECUTABLE fastddsgen REQUIRED)
+set(DMU_FASTDDSGEN_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/DmuFastddsgen.cmake)
 
 function(dmu_idl_library target alias)
   cmake_parse_arguments(ARG "" "" "IDL" ${ARGN})
@@ -16,8 +17,9 @@ function(dmu_idl_library target alias)
     add_custom_command(
       OUTPUT ${gen} ${genh}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${out_dir}
-      COMMAND ${FASTDDSGEN_EXECUTABLE} -replace -d ${out_dir} ${idl_abs}
-      DEPENDS ${idl_abs}
+      COMMAND ${CMAKE_COMMAND} -DFASTDDSGEN=${FASTDDSGEN_EXECUTABLE} -DIDL=${idl_abs}
+              -DOUT_DIR=${out_dir} "-DOUTPUTS=${gen};${genh}" -P ${DMU_FASTDDSGEN_SCRIPT}
+      DEPENDS ${idl_abs} ${DMU_FASTDDSGEN_SCRIPT}
       COMMENT "fastddsgen ${stem}.idl"
       VERBATIM)
     list(APPEND sources ${gen})
