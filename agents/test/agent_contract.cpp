@@ -49,14 +49,22 @@ const std::vector<std::string> kJoints = {"neck", "tilt", "swing", "shoulder", "
 }  // namespace
 
 std::filesystem::path scene_dir() {
-  static const std::filesystem::path dir = [] {
-    auto d =
+  // The process's own folder, removed when the process ends (every test is a process of its
+  // own under ctest: a folder left by each filled the temporary directory).
+  struct SceneDir {
+    std::filesystem::path dir =
         std::filesystem::temp_directory_path() / ("dmu-agent-kinds-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
-    std::ofstream(d / "robot.urdf") << kRobot;
-    return d;
-  }();
-  return dir;
+    SceneDir() {
+      std::filesystem::create_directories(dir);
+      std::ofstream(dir / "robot.urdf") << kRobot;
+    }
+    ~SceneDir() {
+      std::error_code ignored;
+      std::filesystem::remove_all(dir, ignored);
+    }
+  };
+  static const SceneDir scene;
+  return scene.dir;
 }
 
 namespace {
