@@ -7,7 +7,7 @@
 # library to build their fixtures. Fast DDS and the generated IDL types belong to dds/ alone.
 set -u
 root=${1:?usage: check_layers.sh ROOT}
-layers=(common geometry model protocol blackboard agents tasks scenario session report)
+layers=(common geometry model planning protocol blackboard agents tasks scenario session report)
 position() {
   local i
   for i in "${!layers[@]}"; do [[ ${layers[$i]} == "$1" ]] && { echo "$i"; return; }; done
