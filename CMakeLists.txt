@@ -44,8 +44,9 @@ if(DMU_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
 endif()
+# The OMPL.app benchmark scenes (tests and bench/planning).
+set(DMU_OMPL_DIR "${PROJECT_SOURCE_DIR}/../shared/bench/ompl" CACHE PATH "OMPL.app benchmark scenes")
 
 # The libraries, lowest first: each may use only those above it in this list
 # (docs/architecture.md, the library map; tests/architecture checks it).

@@ -11,3 +11,9 @@ target_link_libraries(dmu-bench-baseline PRIVATE dmu::bench_pingpong dmu::common
 # interleaved rounds); depends on dmu::model (and through it FCL and Eigen).
 add_executable(dmu-bench-collision collision/main.cpp)
 target_link_libraries(dmu-bench-collision PRIVATE dmu::model dmu::warnings)
+
+# Path planning on the OMPL.app scenes: RRTConnect alone against the guide's planner (plan_path
+# with its defaults), bench/planning. Slow (minutes): not a test; PARTS=planning bench/run.
+add_executable(dmu-bench-planning planning/main.cpp)
+target_link_libraries(dmu-bench-planning PRIVATE dmu::planning dmu::scenario CLI11::CLI11 dmu::warnings)
+target_compile_definitions(dmu-bench-planning PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}")

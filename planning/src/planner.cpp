@@ -374,10 +374,10 @@ std::vector<Values> subdivide(const Scene& scene, const std::vector<Values>& pat
   return out;
 }
 
-// The clearance push: each interior state moves up the clearance gradient (finite differences,
-// steps of ~1 % of the actor's size) while its clearance grows, the smallest clearance sampled
-// along its two motions does not fall, and both motions stay valid. Ends when a pass moves
-// nothing or at the deadline.
+// The clearance push: each interior state near the path's narrowest place moves up the
+// clearance gradient (finite differences, steps of ~1 % of the actor's size) while its
+// clearance grows, the smallest clearance sampled along its two motions does not fall, and both
+// motions stay valid. Ends when a pass moves nothing, after 12 passes, or at the deadline.
 void push_away(const Scene& scene, const ActorClearance& clearance, std::vector<Values>& path,
                Clock::time_point deadline) {
   const std::size_t n = path.size();
@@ -404,8 +404,13 @@ void push_away(const Scene& scene, const ActorClearance& clearance, std::vector<
   for (std::size_t j = 0; j < dofs.size(); ++j) h[j] = 10.0 * scene.collision.default_step(dofs[j]);
   for (int pass = 0; pass < 12; ++pass) {
     bool moved = false;
+    // Where the path runs nearest the obstacles: the states next to motions within twice the
+    // smallest clearance. The others are far enough for the agents' repulsion, and pushing them
+    // would take most of the time for nothing the minimum shows.
+    const double near = 2.0 * *std::min_element(seg.begin(), seg.end());
     for (std::size_t i = 1; i + 1 < n; ++i) {
       if (Clock::now() >= deadline) return;
+      if (std::min(seg[i - 1], seg[i]) > near) continue;
       const Values& v = path[i];
       // The gradient in units of one step per DOF: every component ~ the same motion.
       std::vector<double> g(dofs.size());
@@ -593,6 +598,7 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
     }
   }
   for (auto& t : threads) t.join();
+  out.planning_seconds = since(t0);
 
   out.planner = join(names);
   if (!winner) {

@@ -83,6 +83,7 @@ struct PlanResult {
   std::vector<std::vector<double>> raw_path;  // the planner's own path, before any polish
   std::string planner;   // the one whose solution was taken (or those tried, comma-separated)
   double seconds = 0.0;  // planning, simplification and clearance included
+  double planning_seconds = 0.0;  // the planners alone (until the first solution or the budget)
   // The smallest distance to anything along the raw path and along `path` (m): at the states
   // and at points of the motions between them at most 1/256 of the raw path's motion apart
   // (and no closer than the resolution).
