@@ -497,6 +497,8 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
     throw PlanError("plan_path: the time budget must be a positive number of seconds");
   if (!(std::isfinite(options.resolution) && options.resolution > 0.0))
     throw PlanError("plan_path: the resolution must be a positive number of metres");
+  if (!std::isfinite(options.search_resolution))
+    throw PlanError("plan_path: the search resolution must be a number of metres (0: automatic)");
   const std::vector<std::string> names =
       options.planners.empty() ? default_planners() : options.planners;
   std::vector<planning_detail::PlannerSpec> specs;
@@ -504,7 +506,13 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
 
   const ActorSpace layout(a, dofs);
   const ActorCollision collision(model, actor);
+  const double search_resolution =
+      options.search_resolution > 0.0 ? options.search_resolution : 8.0 * options.resolution;
+  // The planners search with motions checked at the coarser resolution; what they find is
+  // checked at the resolution (and mended where needed) afterwards.
+  const Scene search{layout, collision, start, actor, search_resolution};
   const Scene scene{layout, collision, start, actor, options.resolution};
+  std::size_t repairs = 0;
   PlanResult out;
   out.space = layout.kind();
   out.dofs = dofs;
@@ -565,7 +573,7 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
     threads.emplace_back([&, k] {
       Attempt& at = attempts[k];
       try {
-        at.setup = make_setup(scene, goal, specs[k], v_start);
+        at.setup = make_setup(search, goal, specs[k], v_start);
         const ob::PlannerTerminationCondition ptc(
             [&] { return solved.load(std::memory_order_relaxed) || Clock::now() >= deadline; });
         at.setup->setup();
@@ -618,42 +626,68 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
   og::PathGeometric path = *won.path;
   out.raw_path = chain_values(layout, path, v_start);
 
-  // After planning: simplification and the clearance push, in their own budget.
+  // After planning: the check at the resolution, simplification and the clearance push, in
+  // their own budget.
   const double polish = options.polish_budget >= 0.0
                             ? options.polish_budget
                             : std::clamp(0.1 * options.time_budget, 1.0, 5.0);
   const auto polish_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double>(polish));
-  std::vector<Values> best = out.raw_path;
+  // A motion the search passed at its coarser resolution but the sweep at the resolution does
+  // not: planned again between its ends at the resolution (RRTConnect, a few seconds).
+  const auto repair = [&](const Values& a, const Values& b) -> std::optional<std::vector<Values>> {
+    PlanGoal g;
+    g.state = b;
+    auto setup = make_setup(scene, g, planning_detail::parse_planner("RRTConnect"), a);
+    const double left = std::chrono::duration<double>(polish_end - Clock::now()).count();
+    setup->setup();
+    if (setup->solve(std::clamp(left, 0.5, 3.0)) != ob::PlannerStatus::EXACT_SOLUTION)
+      return std::nullopt;
+    return chain_values(layout, setup->getSolutionPath(), a);
+  };
+  const auto at_resolution = [&](std::vector<Values> p) -> std::optional<std::vector<Values>> {
+    std::vector<Values> out{p.front()};
+    for (std::size_t i = 0; i + 1 < p.size(); ++i) {
+      if (scene.motion_valid(p[i], p[i + 1])) {
+        out.push_back(p[i + 1]);
+        continue;
+      }
+      ++repairs;
+      auto piece = repair(p[i], p[i + 1]);
+      if (!piece) return std::nullopt;
+      out.insert(out.end(), piece->begin() + 1, piece->end());
+    }
+    return out;
+  };
+  std::optional<std::vector<Values>> raw_checked;  // the raw path at the resolution, when needed
+  const auto raw_at_resolution = [&]() -> const std::optional<std::vector<Values>>& {
+    if (!raw_checked) raw_checked = at_resolution(out.raw_path);
+    return raw_checked;
+  };
+  std::optional<std::vector<Values>> best;
   if (options.simplify) {
     const ob::SpaceInformationPtr si = won.setup->getSpaceInformation();
     og::PathSimplifier simplifier(si, won.setup->getProblemDefinition()->getGoal());
     const ob::PlannerTerminationCondition ptc([&] { return Clock::now() >= polish_end; });
     og::PathGeometric simple = path;
     simplifier.simplify(simple, ptc);
-    auto values = chain_values(layout, simple, v_start);
-    // The final check of what the simplifier made: every motion swept as the agents will make
-    // it. A motion that fails (OMPL's own steps, a B-spline's states) gets the OMPL states
-    // between its ends again, halving, before the simplified path is given up for the raw one.
-    for (int round = 0; round < 8; ++round) {
-      const auto bad = first_invalid_motion(scene, values);
-      if (!bad) break;
-      if (round == 7) {
-        values.clear();
-        break;
-      }
-      // Densify in OMPL's metric and convert again: the joint-space motions get shorter.
-      simple.interpolate(simple.getStateCount() * 2);
-      values = chain_values(layout, simple, v_start);
-    }
-    if (!values.empty()) best = std::move(values);
+    best = at_resolution(chain_values(layout, simple, v_start));
+  }
+  if (!best) best = raw_at_resolution();
+  if (!best) {
+    out.seconds = since(t0);
+    out.message = "the path " + out.planner + " found at the search resolution " +
+                  seconds_text(search.resolution) + " m is not collision-free at " +
+                  seconds_text(options.resolution) +
+                  " m, and a motion that fails there could not be planned again in time";
+    return out;
   }
   if (goal.state) {
     // End on the goal as given (its representation), when the last motion allows it.
-    Values end = best.back();
-    best.back() = *goal.state;
-    if (best.size() < 2 || !scene.motion_valid(best[best.size() - 2], best.back()))
-      best.back() = end;
+    Values end = best->back();
+    best->back() = *goal.state;
+    if (best->size() < 2 || !scene.motion_valid((*best)[best->size() - 2], best->back()))
+      best->back() = end;
   }
 
   const double total = path_bound(scene, out.raw_path);
@@ -663,32 +697,37 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
   if (options.clearance) {
     // Pushing needs states where the path runs near obstacles: some 32 pieces of motion.
     std::vector<Values> pushed =
-        subdivide(scene, best, std::max(options.resolution, path_bound(scene, best) / 32.0));
+        subdivide(scene, *best, std::max(options.resolution, path_bound(scene, *best) / 32.0));
     push_away(scene, clearance, pushed, polish_end);
     double c = clearance_along(scene, clearance, pushed, spacing);
-    if (c < out.raw_min_clearance) {
-      // The shortcut went nearer the obstacles than the planner's path did: push that instead.
-      std::vector<Values> raw = out.raw_path;
-      push_away(scene, clearance, raw, polish_end + std::chrono::seconds(1));
-      const double cr = clearance_along(scene, clearance, raw, spacing);
+    if (c < out.raw_min_clearance && raw_at_resolution()) {
+      // The shortcut went nearer the obstacles than the planner's path did: push that instead,
+      // or, should that not do either, keep the planner's path as it was.
+      std::vector<Values> raw = *raw_at_resolution();
+      const double unpushed = clearance_along(scene, clearance, raw, spacing);
+      std::vector<Values> raw_pushed = raw;
+      push_away(scene, clearance, raw_pushed, polish_end + std::chrono::seconds(1));
+      const double cr = clearance_along(scene, clearance, raw_pushed, spacing);
       if (cr > c) {
-        pushed = std::move(raw);
+        pushed = std::move(raw_pushed);
         c = cr;
       }
+      if (unpushed > c) {
+        pushed = std::move(raw);
+        c = unpushed;
+      }
     }
-    if (c >= out.raw_min_clearance)
-      best = std::move(pushed);
-    else
-      best = out.raw_path;
+    best = std::move(pushed);
   }
   // The path handed out, checked once more motion by motion.
-  if (const auto bad = first_invalid_motion(scene, best)) {
+  if (const auto bad = first_invalid_motion(scene, *best)) {
     out.seconds = since(t0);
     out.message = "the planned path failed the final sweep between states " + std::to_string(*bad) +
                   " and " + std::to_string(*bad + 1) + " (planner " + out.planner + ")";
     return out;
   }
-  out.path = std::move(best);
+  out.path = std::move(*best);
+  out.repairs = repairs;
   out.min_clearance = clearance_along(scene, clearance, out.path, spacing);
   out.solved = true;
   out.seconds = since(t0);

@@ -4,6 +4,7 @@
 #include <ompl/base/samplers/GaussianValidStateSampler.h>
 #include <ompl/base/samplers/ObstacleBasedValidStateSampler.h>
 #include <ompl/base/samplers/UniformValidStateSampler.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/geometric/planners/est/BiEST.h>
 #include <ompl/geometric/planners/est/EST.h>
 #include <ompl/geometric/planners/est/ProjEST.h>
@@ -126,21 +127,56 @@ namespace planning_detail {
 
 PlannerSpec parse_planner(const std::string& spec) {
   PlannerSpec out;
-  const auto colon = spec.find(':');
-  out.planner = spec.substr(0, colon);
-  if (colon != std::string::npos) out.sampler = spec.substr(colon + 1);
+  std::vector<std::string> parts;
+  for (std::size_t from = 0;;) {
+    const auto colon = spec.find(':', from);
+    parts.push_back(spec.substr(from, colon - from));
+    if (colon == std::string::npos) break;
+    from = colon + 1;
+  }
+  out.planner = parts[0];
   if (!planners().count(out.planner))
     throw PlanError("unknown planner '" + out.planner + "': OMPL's geometric planners here are " +
-                    names_of(planners()) + " (a sampler may follow a colon, e.g. PRM:bridge)");
-  if (colon != std::string::npos && !samplers().count(out.sampler))
-    throw PlanError("unknown valid-state sampler '" + out.sampler + "' in planner '" + spec +
-                    "': the samplers are " + names_of(samplers()));
+                    names_of(planners()) +
+                    " (a sampler or parameters may follow, e.g. PRM:bridge, RRTConnect:range=2)");
+  for (std::size_t i = 1; i < parts.size(); ++i) {
+    const auto eq = parts[i].find('=');
+    if (eq == std::string::npos) {
+      if (!samplers().count(parts[i]) || !out.sampler.empty())
+        throw PlanError("'" + parts[i] + "' in planner '" + spec +
+                        "' is no valid-state sampler (one of " + names_of(samplers()) +
+                        ") nor a parameter NAME=VALUE");
+      out.sampler = parts[i];
+    } else {
+      out.params.emplace_back(parts[i].substr(0, eq), parts[i].substr(eq + 1));
+    }
+  }
+  if (!out.params.empty()) {
+    // The parameters are the planner's own: checked on one made for a throw-away space.
+    auto space = std::make_shared<ob::RealVectorStateSpace>(1);
+    space->setBounds(0.0, 1.0);
+    const auto planner = planners().at(out.planner)(std::make_shared<ob::SpaceInformation>(space));
+    for (const auto& [name, value] : out.params) {
+      if (!planner->params().hasParam(name)) {
+        std::vector<std::string> known;
+        planner->params().getParamNames(known);
+        std::string list;
+        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+        throw PlanError("planner '" + out.planner + "' has no parameter '" + name + "' (it has " +
+                        list + ")");
+      }
+      if (!planner->params().setParam(name, value))
+        throw PlanError("planner '" + out.planner + "': '" + value + "' is no value for " + name);
+    }
+  }
   return out;
 }
 
 ob::PlannerPtr make_planner(const PlannerSpec& spec, const ob::SpaceInformationPtr& si) {
   if (!spec.sampler.empty()) si->setValidStateSamplerAllocator(samplers().at(spec.sampler));
-  return planners().at(spec.planner)(si);
+  ob::PlannerPtr planner = planners().at(spec.planner)(si);
+  for (const auto& [name, value] : spec.params) planner->params().setParam(name, value);
+  return planner;
 }
 
 }  // namespace planning_detail

@@ -6,15 +6,19 @@
 #include <ompl/base/SpaceInformation.h>
 
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace dmu::planning_detail {
 
 namespace ob = ompl::base;
 
-// A planner spec: NAME or NAME:SAMPLER (planner_names() and sampler_names() list them).
+// A planner spec: NAME[:SAMPLER][:PARAM=VALUE]..., e.g. PRM:bridge, RRTConnect:range=2
+// (known_planners(); the parameters are OMPL's own, Planner::params()).
 struct PlannerSpec {
   std::string planner;
   std::string sampler;  // empty: OMPL's default (uniform)
+  std::vector<std::pair<std::string, std::string>> params;
 };
 
 // Parses and checks a spec; PlanError naming the known planners or samplers otherwise.

@@ -267,6 +267,8 @@ TEST(PlanPath, UnknownPlannerListsTheKnownOnes) {
     EXPECT_NE(std::string(e.what()).find("RRTConnect"), std::string::npos) << e.what();
   }
   EXPECT_THROW(check_planners({"PRM:nope"}), PlanError);
+  EXPECT_THROW(check_planners({"RRTConnect:rang=2"}), PlanError);
+  EXPECT_NO_THROW(check_planners({"RRTConnect:range=2", "PRM:bridge:max_nearest_neighbors=5"}));
   EXPECT_NO_THROW(check_planners(default_planners()));
 }
 

@@ -39,8 +39,9 @@ struct PlanGoal {
 
 // OMPL's geometric planners this library knows by name (RRTConnect, RRT, BiTRRT, KPIECE1,
 // BKPIECE1, LBKPIECE1, PRM, LazyPRM, SBL, EST, BITstar, ...). A name may be followed by a
-// valid-state sampler, NAME:SAMPLER with SAMPLER one of uniform, bridge, obstacle, gaussian
-// (used by the planners that draw valid states, PRM's roadmap for one).
+// valid-state sampler and by OMPL parameters of the planner, NAME[:SAMPLER][:PARAM=VALUE]...,
+// SAMPLER one of uniform, bridge, obstacle, gaussian (used by the planners that draw valid
+// states, PRM's roadmap for one): PRM:bridge, RRTConnect:range=2.
 std::vector<std::string> known_planners();
 // Throws PlanError for a name (or sampler) that is not known, listing the known ones: for a
 // scenario's parameters, checked before any plan.
@@ -69,6 +70,12 @@ struct PlanOptions {
   // Motion-validation resolution: no point of the actor's bodies moves more than this between
   // two checked states (metres; the session's path_resolution is the natural choice).
   double resolution = 0.0025;
+  // The planners' own motion checks, coarser (0 or less: 8 x resolution): most of a plan's
+  // time goes into checking motions, and a motion that passes at the search resolution but
+  // not at the resolution is rare (an obstacle thinner than the step). Every motion of the
+  // path found is then swept at `resolution`, and one that fails is planned again between its
+  // two states at `resolution` (PlanResult::repairs).
+  double search_resolution = 0.0;
   // Progress: called now and then from the planning thread with the seconds spent.
   std::function<void(double seconds)> progress;
 };
@@ -89,7 +96,8 @@ struct PlanResult {
   // (and no closer than the resolution).
   double raw_min_clearance = 0.0;
   double min_clearance = 0.0;
-  std::string message;  // why not solved ("not reached within 30 s (planner RRTConnect)")
+  std::size_t repairs = 0;  // motions planned again at the resolution (see search_resolution)
+  std::string message;      // why not solved ("not reached within 30 s (planner RRTConnect)")
 };
 
 // Invalid input to plan_path (no such DOF, an empty set, a planner OMPL does not have, a start
