@@ -61,6 +61,7 @@ struct Scene {
   const Configuration& start;
   std::size_t actor;
   double resolution;
+  double lever = 1.0;  // metres of motion per radian of the root's rotation (make_space)
 
   // The configuration with v in the actor's planned DOFs (a per-thread copy of the start).
   const Configuration& at(const Values& v) const {
@@ -278,7 +279,7 @@ struct Attempt {
 std::shared_ptr<og::SimpleSetup> make_setup(const Scene& scene, const PlanGoal& goal,
                                             const planning_detail::PlannerSpec& spec,
                                             const Values& start) {
-  auto setup = std::make_shared<og::SimpleSetup>(scene.layout.make_space());
+  auto setup = std::make_shared<og::SimpleSetup>(scene.layout.make_space(scene.lever));
   const ob::SpaceInformationPtr si = setup->getSpaceInformation();
   si->setStateValidityChecker(std::make_shared<Validity>(si, scene));
   si->setMotionValidator(std::make_shared<SweepMotion>(si, scene));
@@ -308,6 +309,10 @@ std::shared_ptr<og::SimpleSetup> make_setup(const Scene& scene, const PlanGoal& 
 void seed(std::uint32_t s) {
   static std::mutex m;
   std::lock_guard lock(m);
+  // OMPL informs about every plan on stderr ("Info: RRTConnect: Created 14 states"); an agent's
+  // log is no place for it. Lowered once, to warnings: a program that wants more sets it after.
+  static const bool quiet = (ompl::msg::setLogLevel(ompl::msg::LOG_WARN), true);
+  (void)quiet;
   const auto level = ompl::msg::getLogLevel();
   // OMPL logs an error for a seed set after the first draw; here that is expected.
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
@@ -510,8 +515,25 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
       options.search_resolution > 0.0 ? options.search_resolution : 8.0 * options.resolution;
   // The planners search with motions checked at the coarser resolution; what they find is
   // checked at the resolution (and mended where needed) afterwards.
-  const Scene search{layout, collision, start, actor, search_resolution};
-  const Scene scene{layout, collision, start, actor, options.resolution};
+  // How far the actor's farthest point moves per radian of a root rotation (the largest over
+  // its planned root angles).
+  double lever = 0.0;
+  {
+    const Values v = layout.of(start[actor]);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (a.dofs[dofs[i]].kind != DofKind::Rotational || dofs[i] >= a.root_dof_count()) continue;
+      Values w = v;
+      w[i] += 1.0;
+      lever = std::max(lever, collision.motion_bound(start[actor], [&] {
+        std::vector<double> q = start[actor];
+        layout.apply(w, q);
+        return q;
+      }()));
+    }
+  }
+  if (!(lever > 0.0)) lever = 1.0;
+  const Scene search{layout, collision, start, actor, search_resolution, lever};
+  const Scene scene{layout, collision, start, actor, options.resolution, lever};
   std::size_t repairs = 0;
   PlanResult out;
   out.space = layout.kind();

@@ -143,7 +143,8 @@ ActorSpace::ActorSpace(const Actor& actor, std::vector<std::size_t> dofs)
   }
 }
 
-ob::StateSpacePtr ActorSpace::make_space() const {
+ob::StateSpacePtr ActorSpace::make_space(double lever) const {
+  const double w = std::isfinite(lever) && lever > 0.0 ? lever : 1.0;
   ob::RealVectorBounds bounds(kind_ == PlanSpaceKind::RealVector ? std::max(reals_, 1)
                               : kind_ == PlanSpaceKind::SE3      ? 3
                                                                  : 2);
@@ -156,10 +157,13 @@ ob::StateSpacePtr ActorSpace::make_space() const {
     if (kind_ == PlanSpaceKind::SE3) {
       auto space = std::make_shared<ob::SE3StateSpace>();
       space->setBounds(bounds);
+      // OMPL's SO3 distance is half the rotation angle.
+      space->setSubspaceWeight(1, 2.0 * w);
       return space;
     }
     auto space = std::make_shared<ob::SE2StateSpace>();
     space->setBounds(bounds);
+    space->setSubspaceWeight(1, w);
     return space;
   }
   for (std::size_t i = 0; i < dofs_.size(); ++i)

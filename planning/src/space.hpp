@@ -36,8 +36,11 @@ class ActorSpace {
   const Actor& actor() const { return actor_; }
 
   // A new OMPL space with the bounds of the DOFs (one per planner thread: OMPL's spaces keep
-  // per-setup state).
-  ob::StateSpacePtr make_space() const;
+  // per-setup state). `lever`: how far a point of the actor moves per radian of its root's
+  // rotation; an SE3's or SE2's rotation weighs that much in OMPL's distance, so that its
+  // metric (nearest neighbours, the planners' step) measures motion as the sweep does, not
+  // a long part's turn as if it were a step of a few millimetres.
+  ob::StateSpacePtr make_space(double lever = 1.0) const;
 
   // The values of the planned DOFs at an OMPL state: the representation nearest `prev` when
   // given (see the file comment), else the principal one; empty when no representation lies

@@ -92,6 +92,27 @@ agents:
   - {id: attraction, kind: attraction, actor: plate, dofs: [x, y, z, roll, pitch, yaw]}
 )";
 
+// A wall 1 cm thin across the way, open at one end: a search whose motion checks are farther
+// apart than the mobile is deep goes through it.
+const char* kThinWall = R"(
+name: thin-wall
+delta_pos: 0.02
+delta_or: 2
+environment:
+  - {name: thin, box: {size: [3.5, 0.01, 0.5]}, pose: {xyz: [-0.25, 0, 0]}}
+actors:
+  - name: mobile
+    dofs:
+      - {name: x, type: translational, lower: -2.5, upper: 2.5}
+      - {name: y, type: translational, lower: -2.5, upper: 2.5}
+      - {name: theta, type: rotational, continuous: true}
+    start: {x: 0, y: -0.7, theta: 0}
+    geometry:
+      - {box: {size: [0.4, 0.3, 0.3]}}
+agents:
+  - {id: attraction, kind: attraction, actor: mobile, dofs: [x, y, theta]}
+)";
+
 Scenario scene(const char* text) {
   return parse_scenario(text, "<test>");
 }
@@ -153,6 +174,18 @@ TEST(PlanPath, SolvesTheMazeAndEveryMotionSweepsClear) {
   EXPECT_EQ(r.path.back(), *goal.state);
   expect_motions_clear(s, r, 0.005);
   EXPECT_GT(r.seconds, 0.0);
+}
+
+TEST(PlanPath, MotionsTheCoarseSearchPassedAreMendedAtTheResolution) {
+  const Scenario s = scene(kThinWall);
+  PlanGoal goal;
+  goal.state = std::vector<double>{0.0, 1.3, 0.0};
+  PlanOptions o = alone("RRTConnect", 4);
+  o.search_resolution = 1.5;  // the straight motion is checked at y = 0.3 and 1.3 only
+  const PlanResult r = plan_path(s.model, 0, all_root(s), s.start, goal, o);
+  ASSERT_TRUE(r.solved) << r.message;
+  EXPECT_GT(r.repairs, 0u);
+  expect_motions_clear(s, r, 0.005);
 }
 
 TEST(PlanPath, OnePlannerRepeatsItsPlanForASeed) {

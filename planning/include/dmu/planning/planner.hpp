@@ -116,7 +116,8 @@ std::vector<std::size_t> default_plan_dofs(const Actor& actor);
 
 // Plans for model.actors[actor] from `start` (every actor's configuration). Thread-safe for
 // distinct calls; throws PlanError for invalid input (the message says what to fix).
-// An unsolved plan is not an error: solved = false and `message` say it.
+// An unsolved plan is not an error: solved = false and `message` say it. The first call lowers
+// OMPL's console log to warnings (ompl::msg::setLogLevel), once per process.
 PlanResult plan_path(const SceneModel& model, std::size_t actor,
                      const std::vector<std::size_t>& dofs, const Configuration& start,
                      const PlanGoal& goal, const PlanOptions& options);
