@@ -19,7 +19,7 @@ while IFS= read -r line; do
     deps[$from]+=" ${to#dmu_}"
   fi
 done < "$dot"
-layers=(common geometry model protocol blackboard agents tasks scenario session report)
+layers=(common geometry model planning protocol blackboard agents tasks scenario session report)
 others=(dds control verify viewer_model web_server launch spnav msg)
 print() {
   local lib=$1 list
