@@ -1,6 +1,7 @@
 #include "dmu/planning/planner.hpp"
 
 #include <ompl/base/MotionValidator.h>
+#include <ompl/base/PlannerData.h>
 #include <ompl/base/StateValidityChecker.h>
 #include <ompl/base/goals/GoalSampleableRegion.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
@@ -61,7 +62,8 @@ struct Scene {
   const Configuration& start;
   std::size_t actor;
   double resolution;
-  double lever = 1.0;  // metres of motion per radian of the root's rotation (make_space)
+  double lever = 1.0;     // metres of motion per radian of the root's rotation (make_space)
+  bool discrete = false;  // motions checked state by state (states_valid), not swept
 
   // The configuration with v in the actor's planned DOFs (a per-thread copy of the start).
   const Configuration& at(const Values& v) const {
@@ -92,6 +94,7 @@ struct Scene {
   static constexpr double kChunk = 16.0;
   bool motion_valid(const Values& a, const Values& b, bool in_order = false,
                     double* last_valid = nullptr) const {
+    if (discrete) return states_valid(a, b, in_order, last_valid);
     const auto chunks =
         static_cast<std::size_t>(std::max(1.0, std::ceil(bound(a, b) / (kChunk * resolution))));
     std::vector<std::size_t> order;
@@ -123,6 +126,39 @@ struct Scene {
         *last_valid = (static_cast<double>(c) + local) / n;
       }
       return false;
+    }
+    return true;
+  }
+
+  // The same motion checked state by state, ceil(bound / resolution) of them (b included), in
+  // the order OMPL's discrete validator takes (halvings: the middle first) unless in_order.
+  // What the search uses: at its coarser resolution one BVH traversal per state (margin 0,
+  // few candidate pairs in free space) costs less than a sweep's, whose margin is the motion
+  // of a whole chunk.
+  bool states_valid(const Values& a, const Values& b, bool in_order, double* last_valid) const {
+    const auto n = static_cast<std::size_t>(std::max(1.0, std::ceil(bound(a, b) / resolution)));
+    const double steps = static_cast<double>(n);
+    const auto colliding = [&](std::size_t k) {
+      return collision.evaluate(at(k == n ? b : layout.lerp(a, b, static_cast<double>(k) / steps)))
+          .colliding();
+    };
+    if (in_order) {
+      for (std::size_t k = 1; k <= n; ++k)
+        if (colliding(k)) {
+          if (last_valid) *last_valid = static_cast<double>(k - 1) / steps;
+          return false;
+        }
+      return true;
+    }
+    if (colliding(n)) return false;
+    std::vector<std::pair<std::size_t, std::size_t>> queue = {{1, n}};  // [lo, hi) unchecked
+    for (std::size_t i = 0; i < queue.size(); ++i) {
+      const auto [lo, hi] = queue[i];
+      if (lo >= hi) continue;
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (colliding(mid)) return false;
+      queue.emplace_back(lo, mid);
+      queue.emplace_back(mid + 1, hi);
     }
     return true;
   }
@@ -274,6 +310,7 @@ struct Attempt {
   std::shared_ptr<og::SimpleSetup> setup;
   std::optional<og::PathGeometric> path;  // its exact solution
   std::string error;                      // what OMPL threw
+  std::size_t states = 0;                 // in its graph when it stopped
 };
 
 std::shared_ptr<og::SimpleSetup> make_setup(const Scene& scene, const PlanGoal& goal,
@@ -532,7 +569,7 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
     }
   }
   if (!(lever > 0.0)) lever = 1.0;
-  const Scene search{layout, collision, start, actor, search_resolution, lever};
+  const Scene search{layout, collision, start, actor, search_resolution, lever, true};
   const Scene scene{layout, collision, start, actor, options.resolution, lever};
   std::size_t repairs = 0;
   PlanResult out;
@@ -600,6 +637,9 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
             [&] { return solved.load(std::memory_order_relaxed) || Clock::now() >= deadline; });
         at.setup->setup();
         const ob::PlannerStatus status = at.setup->solve(ptc);
+        ob::PlannerData data(at.setup->getSpaceInformation());
+        at.setup->getPlanner()->getPlannerData(data);
+        at.states = data.numVertices();
         if (status == ob::PlannerStatus::EXACT_SOLUTION) {
           std::lock_guard lock(m);
           if (!winner) {
@@ -629,6 +669,7 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
   }
   for (auto& t : threads) t.join();
   out.planning_seconds = since(t0);
+  for (const auto& at : attempts) out.planner_states += at.states;
 
   out.planner = join(names);
   if (!winner) {

@@ -96,6 +96,7 @@ struct PlanResult {
   // (and no closer than the resolution).
   double raw_min_clearance = 0.0;
   double min_clearance = 0.0;
+  std::size_t planner_states = 0;  // in the planners' graphs when they stopped (all of them)
   std::size_t repairs = 0;  // motions planned again at the resolution (see search_resolution)
   std::string message;      // why not solved ("not reached within 30 s (planner RRTConnect)")
 };
