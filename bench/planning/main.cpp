@@ -50,7 +50,6 @@ struct Run {
   double seconds = 0.0;
   double clearance = 0.0;  // along the final path (solved runs)
   std::string planner, message;
-  std::size_t states = 0;  // in the planners' graphs
 };
 
 struct Figures {
@@ -93,7 +92,6 @@ Run run_once(const Problem& p, Variant v, double budget, std::uint32_t seed,
   out.clearance = v == Variant::RRTConnect ? r.raw_min_clearance : r.min_clearance;
   out.planner = r.planner;
   out.message = r.message;
-  out.states = r.planner_states;
   return out;
 }
 
@@ -108,7 +106,6 @@ Figures run_variant(const Problem& p, Variant v, int runs, double budget,
               << std::setprecision(3) << r.seconds << " s";
     if (r.solved) std::cerr << ", clearance " << r.clearance << ", planner " << r.planner;
     if (!r.solved) std::cerr << " (" << r.message << ")";
-    std::cerr << ", " << r.states << " states";
     std::cerr << std::endl;
   }
   return f;

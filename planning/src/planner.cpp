@@ -1,8 +1,8 @@
 #include "dmu/planning/planner.hpp"
 
 #include <ompl/base/MotionValidator.h>
-#include <ompl/base/PlannerData.h>
 #include <ompl/base/StateValidityChecker.h>
+#include <ompl/base/ValidStateSampler.h>
 #include <ompl/base/goals/GoalSampleableRegion.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
 #include <ompl/geometric/PathGeometric.h>
@@ -229,6 +229,74 @@ class SweepMotion : public ob::MotionValidator {
   const Scene& scene_;
 };
 
+// Samples that concentrate where the free space is narrow: a uniform sample that collides is
+// retracted out of collision along the gradient of the collision length (the repulsion agent's
+// own ActorCollision::gradient), in steps of a twentieth of the actor's lever of motion, up to
+// 40 of them; a free one is kept one time in four. A rod half through a tube's wall turns and
+// slides into the tube, which uniform sampling finds once in millions (OMPL.app's bugtrap).
+class RetractionSampler : public ob::ValidStateSampler {
+ public:
+  RetractionSampler(const ob::SpaceInformation* si, const Scene& scene)
+      : ob::ValidStateSampler(si), scene_(scene), sampler_(si->allocStateSampler()) {
+    name_ = "retraction";
+    for (std::size_t d : scene.layout.dofs()) steps_.push_back(scene.collision.default_step(d));
+    // How far the farthest point moves for one step of a DOF (the same for every DOF).
+    const Values v = scene.layout.of(scene.start[scene.actor]);
+    Values w = v;
+    w[0] += steps_[0];
+    unit_ = scene.bound(v, w);
+    if (!(unit_ > 0.0)) unit_ = 1e-3;
+  }
+  bool sample(ob::State* s) override {
+    for (unsigned attempt = 0; attempt < attempts_; ++attempt) {
+      sampler_->sampleUniform(s);
+      if (retract(s)) return true;
+    }
+    return false;
+  }
+  bool sampleNear(ob::State* s, const ob::State* near, double distance) override {
+    for (unsigned attempt = 0; attempt < attempts_; ++attempt) {
+      sampler_->sampleUniformNear(s, near, distance);
+      if (retract(s)) return true;
+    }
+    return false;
+  }
+
+ private:
+  bool retract(ob::State* s) {
+    auto v = scene_.layout.values(s);
+    if (!v || !si_->satisfiesBounds(s)) return false;
+    if (scene_.valid(*v)) return rng_.uniform01() < 0.25;
+    const auto& dofs = scene_.layout.dofs();
+    for (int k = 0; k < 40; ++k) {
+      const CollisionGradient g = scene_.collision.gradient(scene_.at(*v), dofs, steps_, ws_);
+      if (g.length <= 0.0) break;
+      // Down the gradient, each DOF in units of its finite-difference step (one unit: the same
+      // motion for every DOF), by a twentieth of the lever of motion.
+      double norm = 0.0;
+      for (std::size_t j = 0; j < dofs.size(); ++j) norm += std::pow(g.gradient[j] * steps_[j], 2);
+      norm = std::sqrt(norm);
+      if (!(norm > 0.0)) return false;
+      const double units = 0.05 * scene_.lever / unit_;
+      Values w = *v;
+      for (std::size_t j = 0; j < dofs.size(); ++j)
+        w[j] -= units * steps_[j] * g.gradient[j] * steps_[j] / norm;
+      *v = scene_.layout.lerp(w, w, 0.0);
+      if (!scene_.layout.within_limits(*v)) return false;
+    }
+    if (!scene_.valid(*v)) return false;
+    scene_.layout.set_state(*v, s);
+    return si_->satisfiesBounds(s);
+  }
+
+  const Scene& scene_;
+  ob::StateSamplerPtr sampler_;
+  std::vector<double> steps_;
+  double unit_ = 1e-3;  // metres of motion per step of a DOF
+  CollisionWorkspace ws_;
+  ompl::RNG rng_;
+};
+
 // A region goal: the root position within `radius` of the point (over the position DOFs the
 // plan has), facing it when asked. Sampleable, for the bidirectional planners (RRTConnect grows
 // a tree from sampled goals).
@@ -310,7 +378,6 @@ struct Attempt {
   std::shared_ptr<og::SimpleSetup> setup;
   std::optional<og::PathGeometric> path;  // its exact solution
   std::string error;                      // what OMPL threw
-  std::size_t states = 0;                 // in its graph when it stopped
 };
 
 std::shared_ptr<og::SimpleSetup> make_setup(const Scene& scene, const PlanGoal& goal,
@@ -335,6 +402,10 @@ std::shared_ptr<og::SimpleSetup> make_setup(const Scene& scene, const PlanGoal& 
   auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
   objective->setCostThreshold(ob::Cost(std::numeric_limits<double>::infinity()));
   setup->setOptimizationObjective(objective);
+  if (spec.sampler == "retract")
+    si->setValidStateSamplerAllocator([&scene](const ob::SpaceInformation* i) {
+      return std::make_shared<RetractionSampler>(i, scene);
+    });
   setup->setPlanner(planning_detail::make_planner(spec, si));
   return setup;
 }
@@ -637,9 +708,7 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
             [&] { return solved.load(std::memory_order_relaxed) || Clock::now() >= deadline; });
         at.setup->setup();
         const ob::PlannerStatus status = at.setup->solve(ptc);
-        ob::PlannerData data(at.setup->getSpaceInformation());
-        at.setup->getPlanner()->getPlannerData(data);
-        at.states = data.numVertices();
+
         if (status == ob::PlannerStatus::EXACT_SOLUTION) {
           std::lock_guard lock(m);
           if (!winner) {
@@ -669,7 +738,6 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
   }
   for (auto& t : threads) t.join();
   out.planning_seconds = since(t0);
-  for (const auto& at : attempts) out.planner_states += at.states;
 
   out.planner = join(names);
   if (!winner) {

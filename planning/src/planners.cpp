@@ -96,6 +96,8 @@ const std::map<std::string, MakeSampler>& samplers() {
       {"bridge", sampler<ob::BridgeTestValidStateSampler>()},
       {"obstacle", sampler<ob::ObstacleBasedValidStateSampler>()},
       {"gaussian", sampler<ob::GaussianValidStateSampler>()},
+      // Made by plan_path itself (it needs the collision model): RetractionSampler.
+      {"retract", nullptr},
   };
   return m;
 }
@@ -173,7 +175,8 @@ PlannerSpec parse_planner(const std::string& spec) {
 }
 
 ob::PlannerPtr make_planner(const PlannerSpec& spec, const ob::SpaceInformationPtr& si) {
-  if (!spec.sampler.empty()) si->setValidStateSamplerAllocator(samplers().at(spec.sampler));
+  if (!spec.sampler.empty() && samplers().at(spec.sampler))
+    si->setValidStateSamplerAllocator(samplers().at(spec.sampler));
   ob::PlannerPtr planner = planners().at(spec.planner)(si);
   for (const auto& [name, value] : spec.params) planner->params().setParam(name, value);
   return planner;

@@ -249,11 +249,22 @@ TEST(PlanPath, APortfolioTakesTheFirstSolution) {
   PlanGoal goal;
   goal.state = std::vector<double>{0.0, 2.0, 0.0};
   PlanOptions o = alone("RRTConnect", 9);
-  o.planners = {"RRTConnect", "KPIECE1", "PRM:bridge"};
+  o.planners = {"RRTConnect", "KPIECE1", "PRM:bridge", "PRM:retract"};
   const PlanResult r = plan_path(s.model, 0, all_root(s), s.start, goal, o);
   ASSERT_TRUE(r.solved) << r.message;
-  EXPECT_TRUE(r.planner == "RRTConnect" || r.planner == "KPIECE1" || r.planner == "PRM:bridge")
+  EXPECT_TRUE(r.planner == "RRTConnect" || r.planner == "KPIECE1" || r.planner == "PRM:bridge" ||
+              r.planner == "PRM:retract")
       << r.planner;
+  expect_motions_clear(s, r, 0.005);
+}
+
+// The retraction sampler alone (PRM draws its roadmap from it): the maze solved, the path valid.
+TEST(PlanPath, PrmOnRetractedSamples) {
+  const Scenario s = scene(kMaze);
+  PlanGoal goal;
+  goal.state = std::vector<double>{0.0, 2.0, 0.0};
+  const PlanResult r = plan_path(s.model, 0, all_root(s), s.start, goal, alone("PRM:retract", 6));
+  ASSERT_TRUE(r.solved) << r.message;
   expect_motions_clear(s, r, 0.005);
 }
 

@@ -40,8 +40,9 @@ struct PlanGoal {
 // OMPL's geometric planners this library knows by name (RRTConnect, RRT, BiTRRT, KPIECE1,
 // BKPIECE1, LBKPIECE1, PRM, LazyPRM, SBL, EST, BITstar, ...). A name may be followed by a
 // valid-state sampler and by OMPL parameters of the planner, NAME[:SAMPLER][:PARAM=VALUE]...,
-// SAMPLER one of uniform, bridge, obstacle, gaussian (used by the planners that draw valid
-// states, PRM's roadmap for one): PRM:bridge, RRTConnect:range=2.
+// SAMPLER one of uniform, bridge, obstacle, gaussian, retract (colliding samples retracted along
+// the collision length's gradient; used by the planners that draw valid states, PRM's roadmap
+// for one): PRM:bridge, PRM:retract, RRTConnect:range=2.
 std::vector<std::string> known_planners();
 // Throws PlanError for a name (or sampler) that is not known, listing the known ones: for a
 // scenario's parameters, checked before any plan.
@@ -96,7 +97,6 @@ struct PlanResult {
   // (and no closer than the resolution).
   double raw_min_clearance = 0.0;
   double min_clearance = 0.0;
-  std::size_t planner_states = 0;  // in the planners' graphs when they stopped (all of them)
   std::size_t repairs = 0;  // motions planned again at the resolution (see search_resolution)
   std::string message;      // why not solved ("not reached within 30 s (planner RRTConnect)")
 };
