@@ -814,11 +814,15 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
     return out;
   }
   if (goal.state) {
-    // End on the goal as given (its representation), when the last motion allows it.
-    Values end = best->back();
-    best->back() = *goal.state;
-    if (best->size() < 2 || !scene.motion_valid((*best)[best->size() - 2], best->back()))
-      best->back() = end;
+    // End on the goal's values as given when they are the same joint-space point as the
+    // path's last state (continuous angles up to turns). Another roll/pitch/yaw chart of the
+    // same rotation would change the last motion the agents make, so that one stays.
+    bool same = true;
+    for (std::size_t i = 0; i < dofs.size(); ++i) {
+      const double d = best->back()[i] - (*goal.state)[i];
+      same = same && std::abs(a.dofs[dofs[i]].continuous ? wrap_angle(d) : d) < 1e-9;
+    }
+    if (same) best->back() = *goal.state;
   }
 
   const double total = path_bound(scene, out.raw_path);

@@ -86,7 +86,10 @@ struct PlanResult {
   PlanSpaceKind space = PlanSpaceKind::RealVector;
   std::vector<std::size_t> dofs;  // the planned DOFs (indices into the actor's)
   // States of the planned DOFs, start first: straight joint-space motions between consecutive
-  // ones are collision-free (ActorCollision::sweep at the resolution), as the agents move.
+  // ones are collision-free (ActorCollision::sweep at the resolution), as the agents move. It
+  // ends at the goal: a goal state's values (an SE3's rotation may come in the other
+  // roll/pitch/yaw chart, the one nearest the path, so that the last motion stays short), or
+  // a state inside the region.
   std::vector<std::vector<double>> path;
   std::vector<std::vector<double>> raw_path;  // the planner's own path, before any polish
   std::string planner;   // the one whose solution was taken (or those tried, comma-separated)
