@@ -117,8 +117,14 @@ std::vector<std::string> known_planners() {
   return out;
 }
 
+// Two RRTConnect searches in parallel, each with its own random draws, the first path taken.
+// RRTConnect was the fastest on every OMPL.app scene it solves (docs/benchmarks.md, Planning),
+// and its time to a solution is heavy-tailed (Twistycool: runs of 3 s and of 17 s and more):
+// the first of two independent runs cuts the tail. Of what was tried on bugtrap
+// (bench/planning/findings.md) nothing solved it within 60 s, so no other planner earned the
+// second core.
 std::vector<std::string> default_planners() {
-  return {"RRTConnect"};
+  return {"RRTConnect", "RRTConnect"};
 }
 
 void check_planners(const std::vector<std::string>& specs) {
