@@ -9,12 +9,13 @@ dmu_library(agents SOURCES
   src/kinds.cpp
   src/attraction.cpp
   src/constant.cpp
+  src/guide.cpp
   src/head.cpp
   src/ik.cpp
   src/operator_kind.cpp
   src/repulsion.cpp
   src/visibility.cpp
-  PUBLIC dmu::protocol dmu::model dmu::geometry yaml-cpp Eigen3::Eigen PRIVATE dmu::common)
+  PUBLIC dmu::protocol dmu::planning dmu::model dmu::geometry yaml-cpp Eigen3::Eigen PRIVATE dmu::common)
 # The schemas are designated initialisers that leave the other fields at their defaults; GCC
 # before 13 warns about the fields left out (GCC bug 96868), which is the point here.
 target_compile_options(dmu_agents PRIVATE

@@ -17,3 +17,12 @@ target_link_libraries(dmu-bench-collision PRIVATE dmu::model dmu::warnings)
 add_executable(dmu-bench-planning planning/main.cpp)
 target_link_libraries(dmu-bench-planning PRIVATE dmu::planning dmu::scenario CLI11::CLI11 dmu::warnings)
 target_compile_definitions(dmu-bench-planning PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}")
+
+# The guide agent in whole sessions (in-process, the real session loop and agents) on the
+# OMPL.app scenes and the blocked variants, beside RRTConnect alone: bench/guide. Slow (many
+# minutes): not a test; PARTS=guide bench/run.
+add_executable(dmu-bench-guide guide/main.cpp)
+target_link_libraries(dmu-bench-guide PRIVATE dmu::session dmu::agents dmu::planning dmu::scenario yaml-cpp
+  CLI11::CLI11 dmu::warnings)
+target_compile_definitions(dmu-bench-guide PRIVATE DMU_OMPL_DIR="${DMU_OMPL_DIR}"
+  DMU_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")

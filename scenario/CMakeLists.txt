@@ -22,7 +22,7 @@ configure_file(src/builtin_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_s
 # registry), the built-in scenarios and the OMPL.app import (README.md).
 dmu_library(scenario SOURCES ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenario.cpp src/scenario.cpp
   src/ompl_import.cpp
-  PUBLIC dmu::agents dmu::blackboard dmu::tasks dmu::protocol dmu::model yaml-cpp
+  PUBLIC dmu::agents dmu::blackboard dmu::tasks dmu::protocol dmu::planning dmu::model yaml-cpp
   PRIVATE dmu::common assimp::assimp)
 if(DMU_BUILD_TESTS)
   add_subdirectory(test)

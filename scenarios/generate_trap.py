@@ -28,6 +28,12 @@ p.add_argument("--closed", action="store_true", help="close the trap with a lid:
 p.add_argument("--occluder", type=float, nargs=2, metavar=("SIZE", "OFFSET"),
                help="a cube of edge SIZE (m) over the target, its underside OFFSET (m) above it "
                     "(a bracket over the connector): the target cannot be seen")
+p.add_argument("--wall", type=float, nargs=4, action="append", default=[], metavar=("X0", "Y0", "X1", "Y1"),
+               help="a wall on the floor, 1.9 m tall, over X0..X1, Y0..Y1 (m); may be repeated")
+p.add_argument("--visual-range", type=float,
+               help="the visibility agent pushes only within this of the target across the floor (m)")
+p.add_argument("--guide", choices=["at_start", "on_stall", "off"],
+               help="the guide agent's `when` (default: none said, on_stall)")
 p.add_argument("--max-distance", type=float, default=0.8,
                help="working distance: the eye at most this far from the target across the floor (m)")
 p.add_argument("--name", default="trap-visibility", help="the scenario's name")
@@ -70,6 +76,10 @@ if a.occluder:
     if not (size > 0 and offset > 0):
         p.error("--occluder needs a positive size and offset")
     box("occluder", (tx - size / 2, ty - size / 2, tz + offset), (tx + size / 2, ty + size / 2, tz + offset + size))
+for k, (x0, wy0, x1, wy1) in enumerate(a.wall):
+    if not (x0 < x1 and wy0 < wy1):
+        p.error("--wall needs X0 < X1 and Y0 < Y1")
+    box("wall-%d" % k, (x0, wy0, 0), (x1, wy1, 1.9))
 rng = random.Random(a.seed)
 for k in range(a.clutter):
     cx = rng.uniform(-half_x + 0.3, half_x - 0.3)
@@ -98,7 +108,7 @@ angle_unit: deg
 delta_pos: 0.01
 delta_or: 1
 stop: {max_ticks: 3000, stall_ticks: 300, stall_epsilon: 0.001}  # a local minimum: under 1 mm of progress in 300 ticks
-environment:
+%senvironment:
 %s
 actors:
   - name: manikin
@@ -127,11 +137,12 @@ agents:
   - {id: cone, kind: head, actor: manikin, dofs: [lumbar_flexion, head_flexion, head_rotation],
      params: {target: element, comfort: {lumbar_flexion: [0, 20], head_flexion: [0, 25], head_rotation: [-45, 45]}}}
   - {id: visual, kind: visibility, actor: manikin, dofs: [x, y, theta],
-     params: {target: element, cone_min: 0.02, cone_max: 0.08}}
+     params: {target: element, cone_min: 0.02, cone_max: 0.08%s}}
 """ % (a.trap_width, a.trap_length, a.trap_x, a.trap_y, ", closed by a lid" if a.closed else "",
        tx, ty, tz,
        ", a %.1f mm cube %.1f mm over it" % (a.occluder[0] * 1000, a.occluder[1] * 1000) if a.occluder else "",
-       a.clutter, a.name, "\n".join(bodies), urdf, a.start[0], a.start[1], "\n".join(targets),
-       a.max_distance, via)
+       a.clutter, a.name,
+       "guide: {when: %s}\n" % a.guide if a.guide else "", "\n".join(bodies), urdf, a.start[0], a.start[1], "\n".join(targets),
+       a.max_distance, via, ", range: %.2f" % a.visual_range if a.visual_range else "")
 open(a.out, "w").write(text)
 print("wrote", a.out)

@@ -94,6 +94,11 @@ int run_agent(AgentBus& bus, const AgentOptions& options, const std::atomic<bool
             (d.model.bodies.empty() ? std::string()
                                     : " (" + std::to_string(d.model.bodies.size()) + " bodies, " +
                                           std::to_string(triangles) + " triangles)"));
+        algorithm->set_status_announcer([&bus, &status](const std::string& message) {
+          AgentStatusData now = status;
+          now.message = message;
+          bus.announce(now);
+        });
         bound = Bound{std::move(d), index, std::move(algorithm)};
         ++local.sessions;
         status.health = AgentHealth::Working;

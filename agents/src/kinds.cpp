@@ -6,6 +6,7 @@
 
 #include "dmu/agents/attraction.hpp"
 #include "dmu/agents/constant.hpp"
+#include "dmu/agents/guide.hpp"
 #include "dmu/agents/head.hpp"
 #include "dmu/agents/ik.hpp"
 #include "dmu/agents/registry.hpp"
@@ -21,6 +22,7 @@ const std::vector<AgentKind>& agent_registry() {
     std::vector<AgentKind> k = {
         attraction_kind(),  //
         constant_kind(),    //
+        guide_kind(),       //
         head_kind(),        //
         ik_kind(),          //
         operator_kind(),    //

@@ -261,10 +261,12 @@ std::string describe_kind(const AgentKind& kind) {
   os << "  DOFs: "
      << (kind.dofs == DofUse::Any      ? "any of its actor's (root DOFs and joints)"
          : kind.dofs == DofUse::Joints ? "joints of its actor (not the root DOFs)"
+         : kind.dofs == DofUse::Root   ? "root DOFs of its actor (x, y, z, roll, pitch, yaw, theta)"
                                        : "revolute joints of its actor")
      << "\n";
   std::string shows;
-  if (kind.display.contact_lines) shows += ", the intersection lines it finds";
+  if (kind.display.contact_lines)
+    shows += ", the lines it draws (intersection lines, a planned way)";
   if (kind.display.view_cone) shows += ", its view cone";
   if (kind.display.comfort) shows += ", its joints' comfort ranges";
   for (const PlottedMetric& m : kind.display.metrics)

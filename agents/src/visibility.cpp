@@ -35,6 +35,7 @@ VisibilityParams read_visibility(const SessionDescription& d, const AgentSpec& s
   p.target_body = named_target(d, spec, params).body;
   p.cone_min = optional_number(spec, params, "cone_min").value_or(p.cone_min);
   p.cone_max = optional_number(spec, params, "cone_max").value_or(p.cone_max);
+  p.range = optional_number(spec, params, "range");
   if (!(p.cone_min > 0 && p.cone_min <= p.cone_max))
     throw AgentConfigError("agent '" + spec.id + "': need 0 < cone_min <= cone_max");
   // Differences at the cone's scale: a step far below it follows the triangulation and the
@@ -100,6 +101,13 @@ AgentKind visibility_kind() {
                .min_open = true,
                .default_value = VisibilityParams{}.cone_max,
                .help = "the largest radius of the cone's disc at the target (>= cone_min)"},
+              {.name = "range",
+               .type = ParamType::Number,
+               .unit = "m",
+               .min = 0.0,
+               .min_open = true,
+               .default_text = "anywhere",
+               .help = "push only while the eye is within this of the target across the floor"},
               {.name = "step_translation",
                .type = ParamType::Number,
                .unit = "m",
@@ -200,6 +208,7 @@ void VisibilityAgent::compute(const StateData& state, Contribution& out) {
   out.diagnostics.emplace_back(diagnostic_keys::cone_blocked, blocked ? 1.0 : 0.0);
   out.diagnostics.emplace_back(diagnostic_keys::sightline_length, inside);
   if (!blocked) return;
+  if (p_.range && (p_.target - eye.translation()).head<2>().norm() > *p_.range) return;
   // The gradient of the sight lines' length inside matter; of the surface's intersection line
   // when no sight line is inside (a thin body between them) or none of the differences moves a
   // sight line (it is piecewise smooth: a wall square to the lines gives the same length over a

@@ -77,6 +77,7 @@ std::string flow_list(const std::vector<std::string>& names) {
 
 // The DOFs an agent of the kind is given: all it may take.
 std::vector<std::string> dofs_for(const AgentKind& kind) {
+  if (kind.dofs == DofUse::Root) return kRootDofs;
   std::vector<std::string> dofs = kind.dofs == DofUse::Any ? kRootDofs : std::vector<std::string>{};
   dofs.insert(dofs.end(), kJoints.begin(), kJoints.end());
   return dofs;
@@ -111,7 +112,10 @@ targets:
 goal: {actor: robot, target: spot, tolerance: 0.05}
 agents:
   - )" + agent +
-         "\n";
+         "\n"
+         // One agent of the kind, alone: no guide added for the goal (a guide kind is the
+         // listed agent itself, never asked).
+         "guide: {when: off}\n";
 }
 
 namespace {
@@ -312,11 +316,15 @@ TEST_P(AgentContract, EveryAnswerToRandomStatesIsFiniteAndAccepted) {
     expect_well_formed(c, d.agents[0]);
     const SubmitResult r = bb.submit(c);
     ASSERT_TRUE(r.accepted()) << r.detail;
-    moved += c.deltas.empty() ? 0 : 1;
+    moved += c.deltas.empty() && c.waypoints.empty() ? 0 : 1;
     bb.step();
   }
-  // Not a kind that never says anything: somewhere in the room it has something to do.
-  EXPECT_GT(moved, 0u);
+  // Not a kind that never says anything: somewhere in the room it has something to do (a
+  // kind that acts only when the session asks says nothing to states that do not ask; its own
+  // tests ask it).
+  if (!kind().on_request) {
+    EXPECT_GT(moved, 0u);
+  }
 }
 
 TEST_P(AgentContract, IsDeterministicForTheSameStates) {

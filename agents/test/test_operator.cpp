@@ -1323,7 +1323,11 @@ TEST_F(OperatorSessionTest, TheReplayedOperatorGetsTheMobileOutOfTheLocalMinimum
 }
 
 TEST_F(OperatorSessionTest, WithoutOperatorInputTheMobileStalls) {
-  const OperatorRun run = run_with_operator(scenario, "op-none", {});
+  // The local agents alone, without the guide a scenario gets (it would take the mobile out).
+  Scenario alone = scenario;
+  std::erase_if(alone.agents, [](const AgentSpec& a) { return a.kind == "guide"; });
+  alone.guide = {};
+  const OperatorRun run = run_with_operator(alone, "op-none", {});
   EXPECT_EQ(run.result.reason, StopReason::Stall);
   EXPECT_EQ(run.result.waypoints_reached, 0u);
   EXPECT_EQ(run.of_kind(EventKind::WaypointAdded), 0u);

@@ -42,6 +42,7 @@ goal: {actor: part, target: goal, tolerance: 0.01}
 agents:
   - {id: repulsion, kind: repulsion, actor: part, dofs: [x, y, z, roll, pitch, yaw]}
   - {id: attraction, kind: attraction, actor: part, dofs: [x, y, z]}
+guide: {when: off}
 )";
 
 double diagnostic(const Contribution& c, std::string_view name) {

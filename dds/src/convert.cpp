@@ -296,6 +296,7 @@ void fill_msg(const StateData& s, msg::SceneState& m) {
   m.moves(s.moves);
   m.resets(s.resets);
   m.incarnation(s.incarnation);
+  m.help_requests(s.help_requests);
 }
 
 StateData from_msg(const msg::SceneState& m) {
@@ -312,6 +313,7 @@ StateData from_msg(const msg::SceneState& m) {
   s.moves = m.moves();
   s.resets = m.resets();
   s.incarnation = m.incarnation();
+  s.help_requests = m.help_requests();
   return s;
 }
 

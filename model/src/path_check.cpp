@@ -94,6 +94,12 @@ PathMonitor::PathMonitor(const SceneModel& model, std::vector<SupportSpec> suppo
 PathMonitor::PathMonitor(PathMonitor&&) noexcept = default;
 PathMonitor::~PathMonitor() = default;
 
+bool PathMonitor::supported(const Configuration& q) const {
+  for (const Support& s : supports_)
+    if (!supported(s, q)) return false;
+  return true;
+}
+
 bool PathMonitor::supported(const Support& s, const Configuration& q) const {
   if (!statics_) return false;
   std::vector<Eigen::Isometry3d> frames;

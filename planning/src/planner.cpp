@@ -64,6 +64,9 @@ struct Scene {
   double resolution;
   double lever = 1.0;     // metres of motion per radian of the root's rotation (make_space)
   bool discrete = false;  // motions checked state by state (states_valid), not swept
+  // PlanOptions::also_valid, or null: a further condition on every state, and on the states of a
+  // motion at the resolution.
+  const std::function<bool(const Configuration&)>* also = nullptr;
 
   // The configuration with v in the actor's planned DOFs (a per-thread copy of the start).
   const Configuration& at(const Values& v) const {
@@ -82,7 +85,19 @@ struct Scene {
     return collision.motion_bound(actor_q(a), actor_q(b));
   }
   bool valid(const Values& v) const {
-    return layout.within_limits(v) && !collision.evaluate(at(v)).colliding();
+    return layout.within_limits(v) && !collision.evaluate(at(v)).colliding() &&
+           (!also || (*also)(at(v)));
+  }
+  // The further condition along a -> b, at states at most the resolution apart (b included):
+  // the parameter of the last state before the first that fails it, or 1 when none does.
+  double also_along(const Values& a, const Values& b) const {
+    if (!also) return 1.0;
+    const auto n = static_cast<std::size_t>(std::max(1.0, std::ceil(bound(a, b) / resolution)));
+    const double steps = static_cast<double>(n);
+    for (std::size_t k = 1; k <= n; ++k)
+      if (!(*also)(at(k == n ? b : layout.lerp(a, b, static_cast<double>(k) / steps))))
+        return static_cast<double>(k - 1) / steps;
+    return 1.0;
   }
 
   // The straight joint-space motion a -> b swept at the resolution (b included, a not). Long
@@ -94,7 +109,25 @@ struct Scene {
   static constexpr double kChunk = 16.0;
   bool motion_valid(const Values& a, const Values& b, bool in_order = false,
                     double* last_valid = nullptr) const {
-    if (discrete) return states_valid(a, b, in_order, last_valid);
+    if (also) {
+      const double t = also_along(a, b);
+      if (t < 1.0) {
+        // Where a collision stops it, if before.
+        if (last_valid) {
+          double c = 1.0;  // left as it is by a motion that passes
+          if (discrete)
+            states_valid(a, b, true, &c);
+          else
+            swept(a, b, true, &c);
+          *last_valid = std::min(c, t);
+        }
+        return false;
+      }
+    }
+    return discrete ? states_valid(a, b, in_order, last_valid) : swept(a, b, in_order, last_valid);
+  }
+
+  bool swept(const Values& a, const Values& b, bool in_order, double* last_valid) const {
     const auto chunks =
         static_cast<std::size_t>(std::max(1.0, std::ceil(bound(a, b) / (kChunk * resolution))));
     std::vector<std::size_t> order;
@@ -640,8 +673,9 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
     }
   }
   if (!(lever > 0.0)) lever = 1.0;
-  const Scene search{layout, collision, start, actor, search_resolution, lever, true};
-  const Scene scene{layout, collision, start, actor, options.resolution, lever};
+  const auto* also = options.also_valid ? &options.also_valid : nullptr;
+  const Scene search{layout, collision, start, actor, search_resolution, lever, true, also};
+  const Scene scene{layout, collision, start, actor, options.resolution, lever, false, also};
   std::size_t repairs = 0;
   PlanResult out;
   out.space = layout.kind();

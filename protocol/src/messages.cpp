@@ -38,6 +38,10 @@ std::string_view to_string(EventKind k) {
       return "waypoint-added";
     case EventKind::WaypointReached:
       return "waypoint-reached";
+    case EventKind::GuideAsked:
+      return "guide-asked";
+    case EventKind::GuideAnswered:
+      return "guide-answered";
   }
   return "?";
 }

@@ -616,7 +616,7 @@ std::string view_csv(const std::vector<ViewSample>& samples) {
 Json run_fields(const Scenario& scenario, const SessionResult& result, std::size_t samples) {
   Json j;
   j["scenario"] = scenario.name;
-  j["result"] = std::string(to_string(result.reason));
+  j["result"] = result_text(result);
   j["exit_code"] = exit_code(scenario, result);
   j["success"] = succeeded(scenario, result);
   j["ticks"] = result.ticks;
@@ -769,7 +769,7 @@ std::string report_html(const Scenario& scenario, const SessionResult& result,
   h += "<h1>Visibility check: " + html_escape(scenario.name) + " <span class=\"verdict " +
        verdict_class + "\">" + verdict_text + "</span></h1>\n";
   h += "<p>Actor <b>" + html_escape(task.actor) + "</b>, target <b>" + html_escape(task.target) +
-       "</b>. Session: " + html_escape(std::string(to_string(result.reason))) + " after " +
+       "</b>. Session: " + html_escape(result_text(result)) + " after " +
        std::to_string(result.ticks) + " ticks (exit code " +
        std::to_string(exit_code(scenario, result)) + ", " + fixed(result.wall_seconds, 2) +
        " s).</p>\n";
@@ -1113,7 +1113,7 @@ std::string goal_html(const Scenario& scenario, const SessionResult& result,
   h += "<h1>Goal check: " + html_escape(scenario.name) + " <span class=\"verdict " +
        (success ? "ok" : "bad") + "\">" + html_escape(verdict_text) + "</span></h1>\n";
   h += "<p>Actor <b>" + html_escape(goal.actor) + "</b>, target <b>" + html_escape(goal.target) +
-       "</b>. Session: " + html_escape(std::string(to_string(result.reason))) + " after " +
+       "</b>. Session: " + html_escape(result_text(result)) + " after " +
        std::to_string(result.ticks) + " ticks (exit code " +
        std::to_string(exit_code(scenario, result)) + ", " + fixed(result.wall_seconds, 2) +
        " s).</p>\n";

@@ -12,7 +12,7 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
                    const std::string& session_id, const std::filesystem::path& results_dir) {
   os << "\n== " << scenario.name << " (" << to_string(scenario.mode) << "), session " << session_id
      << " ==\n";
-  os << "result:  " << to_string(r.reason) << " after " << r.ticks << " ticks";
+  os << "result:  " << result_text(r) << " after " << r.ticks << " ticks";
   if (r.goal_distance && scenario.goal)
     os << " (distance to '" << scenario.goal->target << "' " << std::setprecision(4)
        << *r.goal_distance << " m, tolerance " << scenario.goal->tolerance << " m"
@@ -89,7 +89,7 @@ void print_summary(std::ostream& os, const Scenario& scenario, const SessionResu
   for (const auto& a : r.agents)
     os << "  " << std::left << std::setw(16) << a.id << std::setw(12) << a.kind << " rate "
        << a.rate << ", " << a.contributions << " contributions, " << a.late << " late, " << a.joins
-       << " joins, " << a.losses << " losses" << (a.alive ? "" : " (not alive)") << "\n";
+       << " joins, " << a.losses << " losses" << (a.alive ? "" : a.joins == 0 ? " (never joined)" : " (not alive)") << "\n";
   if (r.controls_applied + r.controls_refused + r.waypoints_reached > 0)
     os << "control: " << r.controls_applied << " commands applied, " << r.controls_refused
        << " refused; " << r.waypoints_reached << " intermediate targets reached\n";

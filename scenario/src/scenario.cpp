@@ -16,8 +16,21 @@
 #include "dmu/geometry/geometry.hpp"
 #include "dmu/model/kinematics.hpp"
 #include "dmu/model/orientation.hpp"
+#include "dmu/planning/planner.hpp"
 
 namespace dmu {
+
+std::string_view to_string(GuideWhen w) {
+  switch (w) {
+    case GuideWhen::Off:
+      return "off";
+    case GuideWhen::AtStart:
+      return "at_start";
+    case GuideWhen::OnStall:
+      return "on_stall";
+  }
+  return "?";
+}
 
 SessionDescription describe(const Scenario& scenario, const std::string& session_id) {
   SessionDescription d;
@@ -61,11 +74,12 @@ class Parser : public common::YamlFields {
   Scenario parse_document(const std::string& yaml_text) {
     const YAML::Node root = load(yaml_text);
     if (!root.IsMap()) fail(root, "a scenario must be a YAML mapping");
-    only_keys(root,
-              {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period",
-               "agent_timeout", "startup_timeout", "stop", "actors", "targets", "goal", "agents",
-               "environment", "task", "waypoints", "allow_path_collisions", "path_resolution"},
-              "the scenario");
+    only_keys(
+        root,
+        {"name", "mode", "angle_unit", "delta_pos", "delta_or", "tick_period", "agent_timeout",
+         "startup_timeout", "stop", "actors", "targets", "goal", "agents", "environment", "task",
+         "waypoints", "allow_path_collisions", "path_resolution", "guide"},
+        "the scenario");
     Scenario s;
     s.source = source();
     s.name = identifier(require(root, "name", "the scenario"), "name");
@@ -359,11 +373,164 @@ class Parser : public common::YamlFields {
     // Each agent against its kind's schema (agents/registry.hpp), once the entries themselves
     // are known to be well formed.
     for (std::size_t i = 0; i < s.agents.size(); ++i) check_kind(agents[i], s.agents[i], s);
+    parse_guide(root, agents, s);
     return s;
   }
 
  private:
-  void check_kind(const YAML::Node& a, const AgentSpec& spec, const Scenario& s) const {
+  // The guide agent (GuideSettings): the one listed under agents:, or one made from the
+  // `guide:` block (or from nothing: on_stall) for the task's actor.
+  void parse_guide(const YAML::Node& root, const YAML::Node& agents, Scenario& s) const {
+    constexpr std::string_view kind_name = "guide";
+    const YAML::Node block = root["guide"];
+    std::optional<std::size_t> listed;
+    for (std::size_t i = 0; i < s.agents.size(); ++i) {
+      if (s.agents[i].kind != kind_name) continue;
+      if (listed)
+        fail(agents[i], "a second guide agent ('" + s.agents[i].id + "' beside '" +
+                            s.agents[*listed].id + "'): a session has one guide");
+      listed = i;
+    }
+    YAML::Node params;
+    if (listed) {
+      // `guide: {when: off}` beside it: it runs, and the session never asks it.
+      const bool off = block && block.IsMap() && block.size() == 1 && block["when"] &&
+                       block["when"].IsScalar() && block["when"].Scalar() == "off";
+      if (block && !off)
+        fail(block, "the guide is agent '" + s.agents[*listed].id +
+                        "' (under agents:): give its settings in its params, not in a guide: "
+                        "block (which may only say {when: off})");
+      params = agents[*listed]["params"];
+      if (off) {
+        s.guide.agent = s.agents[*listed].id;
+        s.guide.when = GuideWhen::Off;
+        return;
+      }
+    } else {
+      if (block && !block.IsMap())
+        fail(block, "guide must be a mapping such as {when: on_stall, budget: 30}");
+      if (block) unique_keys(block, "guide");
+      const bool off = block && block["when"] && text(block["when"], "guide when") == "off";
+      if (off) {
+        only_keys(block, {"when"}, "guide (when: off takes no other setting)");
+        return;
+      }
+      const std::string actor_name = s.task_actor();
+      if (actor_name.empty()) {
+        if (block)
+          fail(block,
+               "a guide plans for the task's actor: give the scenario a goal: or a task:, "
+               "or remove the guide: block");
+        return;
+      }
+      if (!find_agent_kind(kind_name)) {
+        if (block) fail(block, "this build has no guide agent kind (dmu-agent --list-kinds)");
+        return;
+      }
+      const Actor& actor = s.model.actors[*s.model.actor_index(actor_name)];
+      AgentSpec spec;
+      spec.id = "guide";
+      for (int k = 2; std::any_of(s.agents.begin(), s.agents.end(),
+                                  [&](const AgentSpec& a) { return a.id == spec.id; });
+           ++k)
+        spec.id = "guide-" + std::to_string(k);
+      spec.kind = kind_name;
+      spec.actor = actor_name;
+      if (block && block["dofs"]) {
+        const auto dofs = block["dofs"];
+        if (!dofs.IsSequence() || dofs.size() == 0)
+          fail(dofs, "guide dofs must be a non-empty list");
+        for (const auto& d : dofs) {
+          auto name = text(d, "DOF name");
+          if (!actor.dof_index(name))
+            fail(d, "guide: actor '" + actor.name + "' has no DOF '" + name + "'");
+          spec.dofs.push_back(std::move(name));
+        }
+      } else {
+        spec.dofs = default_guide_dofs(s, actor);
+        if (spec.dofs.empty()) {
+          if (block)
+            fail(block, "guide: actor '" + actor.name +
+                            "' has no root DOF (x, y, z, roll, pitch, yaw) to plan; name its dofs");
+          return;
+        }
+      }
+      // The block's settings are the agent's params (checked against the kind's schema), the
+      // task's target and region added where the block says nothing.
+      YAML::Node p(YAML::NodeType::Map);
+      if (block)
+        for (const auto& kv : block) {
+          const std::string key = kv.first.as<std::string>();
+          if (key != "dofs") p[key] = kv.second;
+        }
+      if (!p["target"]) p["target"] = s.goal ? s.goal->target : s.visibility->target;
+      // A manikin plans standing on its supports, as its path is judged.
+      for (const auto& sup : s.supports)
+        if (sup.actor == actor.name && !p["support"]) {
+          for (const auto& l : sup.links) p["support"].push_back(l);
+          p["support_tolerance"] = sup.tolerance;
+        }
+      if (!p["radius"]) {
+        // A goal: its tolerance. A visibility task: well within its working distance, where
+        // the local agents (the attraction's standoff, the head and the visibility agent) find
+        // the view.
+        p["radius"] = s.goal ? s.goal->tolerance : 0.6 * s.visibility->max_distance.value_or(1.0);
+      }
+      YAML::Emitter out;
+      out.SetDoublePrecision(12);
+      out << YAML::Flow << p;
+      spec.params = out.c_str();
+      s.agents.push_back(std::move(spec));
+      listed = s.agents.size() - 1;
+      params = p;
+      check_kind(block ? block : root, s.agents.back(), s, &params);
+    }
+    GuideSettings& g = s.guide;
+    g.agent = s.agents[*listed].id;
+    g.when = GuideWhen::OnStall;
+    if (params && params.IsMap()) {
+      if (params["when"])
+        g.when = std::array{
+            GuideWhen::AtStart, GuideWhen::OnStall,
+            GuideWhen::Off}[one_of(params["when"], "guide when", {"at_start", "on_stall", "off"})];
+      if (params["budget"]) g.budget = positive(params["budget"], "guide budget");
+      if (params["attempts"]) g.attempts = count(params["attempts"], "guide attempts", 1);
+      if (const auto pl = params["planners"]) {
+        if (pl.IsSequence())
+          for (const auto& n : pl) g.planners.push_back(text(n, "planner name"));
+        else
+          g.planners.push_back(text(pl, "planner name"));
+        try {
+          check_planners(g.planners);
+        } catch (const PlanError& e) {
+          fail(pl, std::string("guide planners: ") + e.what());
+        }
+      }
+    }
+    if (g.planners.empty()) g.planners = default_planners();
+  }
+
+  // What the guide plans when its DOFs are not named: the root DOFs the actor's attraction
+  // agents drive (the local agents must be able to follow its targets), else every root DOF.
+  static std::vector<std::string> default_guide_dofs(const Scenario& s, const Actor& actor) {
+    std::vector<std::string> out;
+    for (std::size_t d = 0; d < actor.root_dof_count(); ++d) {
+      const std::string& name = actor.dofs[d].name;
+      for (const auto& a : s.agents)
+        if (a.actor == actor.name && a.kind == "attraction" &&
+            std::find(a.dofs.begin(), a.dofs.end(), name) != a.dofs.end()) {
+          out.push_back(name);
+          break;
+        }
+    }
+    if (out.empty())
+      for (std::size_t d = 0; d < actor.root_dof_count(); ++d) out.push_back(actor.dofs[d].name);
+    return out;
+  }
+
+  // `a` is the agent's entry; `params`, when given, its params (else a["params"]).
+  void check_kind(const YAML::Node& a, const AgentSpec& spec, const Scenario& s,
+                  const YAML::Node* params = nullptr) const {
     const AgentKind* kind = find_agent_kind(spec.kind);
     if (!kind) {
       std::vector<std::string> names;
@@ -376,14 +543,20 @@ class Parser : public common::YamlFields {
     const Actor& actor = s.model.actors[*s.model.actor_index(spec.actor)];
     for (std::size_t k = 0; k < spec.dofs.size(); ++k) {
       const std::size_t di = *actor.dof_index(spec.dofs[k]);
-      if (kind->dofs != DofUse::Any && di < actor.root_dof_count())
-        fail(a["dofs"][k], "agent '" + spec.id + "' (" + spec.kind + ") drives joints only; '" +
-                               spec.dofs[k] + "' is a root DOF of '" + actor.name + "'");
+      if (kind->dofs == DofUse::Root && di >= actor.root_dof_count())
+        fail(a["dofs"] ? a["dofs"][k] : a, "agent '" + spec.id + "' (" + spec.kind +
+                                               ") drives root DOFs only; '" + spec.dofs[k] +
+                                               "' is a joint of '" + actor.name + "'");
+      if (kind->dofs != DofUse::Any && kind->dofs != DofUse::Root && di < actor.root_dof_count())
+        fail(a["dofs"] ? a["dofs"][k] : a, "agent '" + spec.id + "' (" + spec.kind +
+                                               ") drives joints only; '" + spec.dofs[k] +
+                                               "' is a root DOF of '" + actor.name + "'");
       if (kind->dofs == DofUse::RevoluteJoints && actor.dofs[di].kind != DofKind::Rotational)
-        fail(a["dofs"][k], "agent '" + spec.id + "' (" + spec.kind +
-                               ") drives revolute joints only; '" + spec.dofs[k] + "' is not one");
+        fail(a["dofs"] ? a["dofs"][k] : a, "agent '" + spec.id + "' (" + spec.kind +
+                                               ") drives revolute joints only; '" + spec.dofs[k] +
+                                               "' is not one");
     }
-    if (const auto problem = check_params(*kind, a["params"]))
+    if (const auto problem = check_params(*kind, params ? *params : a["params"]))
       fail(problem->node.IsDefined() ? problem->node : a,
            "agent '" + spec.id + "' (" + spec.kind + "): " + problem->message);
   }

@@ -49,11 +49,70 @@ TEST(Scenario, ParsesUnitsDefaultsAndAgents) {
   ASSERT_EQ(s.model.actors.size(), 1u);
   EXPECT_DOUBLE_EQ(s.model.actors[0].dofs[1].upper, std::numbers::pi / 2);
   EXPECT_DOUBLE_EQ(s.start[0][1], std::numbers::pi / 4);
-  ASSERT_EQ(s.agents.size(), 1u);
+  ASSERT_EQ(s.agents.size(), 2u);  // and the guide, which a scenario that says nothing gets
   EXPECT_EQ(s.agents[0].rate, 3u);
   EXPECT_NE(s.agents[0].params.find("target"), std::string::npos);
   ASSERT_TRUE(s.goal);
   EXPECT_DOUBLE_EQ(s.goal->tolerance, 0.05);
+}
+
+// A scenario with a task and no word of a guide gets one, on_stall, for the task's actor in the
+// root DOFs its attraction drives, planning to the goal's target within its tolerance.
+TEST(Scenario, AScenarioThatSaysNothingGetsTheGuideOnStall) {
+  const Scenario s = parse_scenario(kMinimal, "t.yaml");
+  EXPECT_EQ(s.guide.when, GuideWhen::OnStall);
+  EXPECT_EQ(s.guide.agent, "guide");
+  const AgentSpec& g = s.agents.back();
+  EXPECT_EQ(g.id, "guide");
+  EXPECT_EQ(g.kind, "guide");
+  EXPECT_EQ(g.actor, "m");
+  EXPECT_EQ(g.dofs, std::vector<std::string>{"x"});
+  EXPECT_NE(g.params.find("target: g"), std::string::npos) << g.params;
+  EXPECT_NE(g.params.find("radius: 0.05"), std::string::npos) << g.params;
+  EXPECT_DOUBLE_EQ(s.guide.budget, 30.0);
+}
+
+TEST(Scenario, TheGuideBlockSetsTheGuideOrTurnsItOff) {
+  const Scenario off = parse_scenario(with("agents:", "guide: {when: off}\nagents:"), "t.yaml");
+  EXPECT_EQ(off.guide.when, GuideWhen::Off);
+  EXPECT_EQ(off.agents.size(), 1u);
+  const Scenario set = parse_scenario(
+      with("agents:",
+           "guide: {when: at_start, budget: 5, planners: [RRTConnect, KPIECE1], dofs: [x, "
+           "theta], attempts: 2}\nagents:"),
+      "t.yaml");
+  EXPECT_EQ(set.guide.when, GuideWhen::AtStart);
+  EXPECT_DOUBLE_EQ(set.guide.budget, 5.0);
+  EXPECT_EQ(set.guide.planners, (std::vector<std::string>{"RRTConnect", "KPIECE1"}));
+  EXPECT_EQ(set.guide.attempts, 2u);
+  EXPECT_EQ(set.agents.back().dofs, (std::vector<std::string>{"x", "theta"}));
+  // A guide listed among the agents is the guide.
+  const Scenario listed = parse_scenario(
+      with("rate: 3, params: {target: g}}",
+           "rate: 3, params: {target: g}}\n  - {id: planner, kind: guide, actor: m, dofs: [x], "
+           "params: {budget: 2}}"),
+      "t.yaml");
+  EXPECT_EQ(listed.guide.agent, "planner");
+  EXPECT_EQ(listed.guide.when, GuideWhen::OnStall);
+  EXPECT_DOUBLE_EQ(listed.guide.budget, 2.0);
+  EXPECT_EQ(listed.agents.size(), 2u);
+}
+
+TEST(Scenario, AWrongGuideBlockIsRefusedWithWhatToDo) {
+  expect_error(with("agents:", "guide: {when: sometimes}\nagents:"), "sometimes");
+  expect_error(with("agents:", "guide: {budjet: 5}\nagents:"), "budjet");
+  expect_error(with("agents:", "guide: {budget: -1}\nagents:"), "budget");
+  expect_error(with("agents:", "guide: {dofs: [z]}\nagents:"), "no DOF 'z'");
+  expect_error(with("agents:", "guide: [on_stall]\nagents:"), "guide must be a mapping");
+  expect_error(with("agents:", "guide: {when: off, budget: 3}\nagents:"), "when: off");
+  expect_error(with("rate: 3, params: {target: g}}",
+                    "rate: 3, params: {target: g}}\n  - {id: p, kind: guide, actor: m, dofs: "
+                    "[x]}\nguide: {budget: 3}"),
+               "may only say {when: off}");
+  std::string no_task = kMinimal;
+  no_task.erase(no_task.find("goal:"), no_task.find("agents:") - no_task.find("goal:"));
+  expect_error(no_task.replace(no_task.find("agents:"), 7, "guide: {budget: 3}\nagents:"),
+               "plans for the task's actor");
 }
 
 // A target may name the static body it lies on; an unknown body, or an actor's, is refused.
@@ -79,7 +138,8 @@ TEST(Scenario, ATargetNamesTheStaticBodyItLiesOn) {
 TEST(Scenario, BuiltInScenarioIsValid) {
   const Scenario s = builtin_scenario("planar-mobile");
   EXPECT_EQ(s.name, "planar-mobile");
-  EXPECT_EQ(s.agents.size(), 2u);
+  EXPECT_EQ(s.agents.size(), 3u);  // its two and the guide
+  EXPECT_EQ(s.agents.back().kind, "guide");
   EXPECT_TRUE(s.goal);
 }
 

@@ -79,6 +79,7 @@ CREATE TABLE tick (
   controls_applied INTEGER NOT NULL,
   controls_refused INTEGER NOT NULL,
   cone_radius ANY,
+  help_requests INTEGER NOT NULL,
   committed_unix_ns INTEGER NOT NULL
 ) STRICT;
 CREATE TABLE agent_setting (
@@ -654,7 +655,8 @@ struct Journal::Impl {
     rollback = prepare(d, file, "ROLLBACK");
     insert_tick = prepare(d, file,
                           "INSERT OR REPLACE INTO tick VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, "
-                          "?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21)");
+                          "?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, "
+                          "?22)");
     delete_settings = prepare(d, file, "DELETE FROM agent_setting WHERE tick = ?1");
     insert_setting = prepare(d, file, "INSERT INTO agent_setting VALUES (?1, ?2, ?3, ?4)");
     delete_waypoints = prepare(d, file, "DELETE FROM waypoint WHERE tick = ?1");
@@ -1067,7 +1069,8 @@ void Journal::commit_tick(const StateData& state, const std::vector<AgentSpec>& 
     bind_u64(s, 18, loop.controls_applied);
     bind_u64(s, 19, loop.controls_refused);
     bind_optional(s, 20, loop.cone_radius);
-    bind(s, 21, unix_ns(std::chrono::system_clock::now()));
+    bind_u64(s, 21, loop.help_requests);
+    bind(s, 22, unix_ns(std::chrono::system_clock::now()));
     step_done(db, j.file, s, "writing tick " + std::to_string(state.tick));
     j.commit_now();
   });
@@ -1192,7 +1195,7 @@ JournalReader::JournalReader(const std::filesystem::path& file,
                        "settings_tick, waypoints_tick, best, best_tick, unchanged_since, "
                        "path_collision_ticks, first_path_collision, aspect_held_ticks, "
                        "waypoints_reached, controls_applied, controls_refused, cone_radius, "
-                       "committed_unix_ns FROM tick WHERE tick = ?1");
+                       "help_requests, committed_unix_ns FROM tick WHERE tick = ?1");
   r.contributions = prepare(db, file,
                             "SELECT id, tick, agent, actor, origin, delta_dofs, delta_values, "
                             "diagnostic_names, diagnostic_values, weight FROM contribution "
@@ -1274,7 +1277,8 @@ std::optional<JournalTick> JournalReader::state_at(std::uint64_t tick) const {
     t.loop.controls_applied = column_u64(s, 16);
     t.loop.controls_refused = column_u64(s, 17);
     t.loop.cone_radius = column_optional_double(s, 18);
-    t.committed = from_unix_ns(sqlite3_column_int64(s, 19));
+    t.loop.help_requests = column_u64(s, 19);
+    t.committed = from_unix_ns(sqlite3_column_int64(s, 20));
   }
   t.agents = r.lists->read_settings(db, r.file, r.session, settings_tick);
   t.waypoints = r.lists->read_waypoints(db, r.file, waypoints_tick);
@@ -1361,7 +1365,7 @@ std::vector<EventData> JournalReader::events(std::uint64_t from, std::uint64_t t
     EventData e;
     e.session_id = r.session.session_id;
     e.tick = column_u64(s, 0);
-    e.kind = enum_named(column_text(s, 1), EventKind::WaypointReached, r.file, "event kind");
+    e.kind = enum_named(column_text(s, 1), EventKind::GuideAnswered, r.file, "event kind");
     e.agent_id = column_text(s, 2);
     e.text = column_text(s, 3);
     e.value = column_double(s, 4);

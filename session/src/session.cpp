@@ -12,6 +12,7 @@
 
 #include "dmu/model/orientation.hpp"
 #include "dmu/model/scene_collision.hpp"
+#include "dmu/protocol/diagnostic_keys.hpp"
 #include "dmu/session/journal.hpp"
 #include "dmu/session/trajectory_csv.hpp"
 #include "dmu/tasks/goal_reaching.hpp"
@@ -33,6 +34,10 @@ std::string_view to_string(StopReason r) {
       return "no agent joined";
   }
   return "?";
+}
+
+std::string result_text(const SessionResult& r) {
+  return r.stop_detail.empty() ? std::string(to_string(r.reason)) : r.stop_detail;
 }
 
 std::string path_text(const PathReport& p) {
@@ -193,6 +198,22 @@ struct Session::Impl {
     const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
     return v ? v : 1;
   }();
+  // The guide agent (Scenario::guide): asked for a plan at the start (at_start) and at a local
+  // minimum. The first tick at which it is due after being asked is held until it answers (in
+  // both modes), so that a lockstep run does not depend on how long it plans.
+  std::optional<std::size_t> guide;
+  std::uint64_t help_requests = 0;  // StateData::help_requests, journaled
+  std::uint64_t guide_plans = 0;    // asked so far in this process (Scenario::guide.attempts)
+  bool guide_asked = false;         // asked and not yet answered
+  bool guide_held = false;          // the tick in progress waits for its answer
+  struct GuideAnswer {
+    bool solved = false;
+    double seconds = 0.0;
+    double waypoints = 0.0;
+    double clearance = 0.0;
+    int failure = 0;  // diagnostic_keys::guide_failure
+  };
+  std::optional<GuideAnswer> guide_answer;
   // Resumed from a journal whose session had started (a held one killed before Start starts
   // over from its set-up).
   bool continuing = false;
@@ -284,6 +305,7 @@ struct Session::Impl {
       if (r.accepted()) {
         if (journal) journal->record_contribution(*c);
         if (task) task->observe(*c);
+        if (guide_held && bb.agent_index(c->agent_id) == guide) take_guide_answer(*c);
         latencies_us.push_back(static_cast<float>(
             std::chrono::duration<double, std::micro>(Clock::now() - state_published).count()));
         if (!c->deltas.empty() || !c->waypoints.empty())
@@ -629,6 +651,7 @@ struct Session::Impl {
     st.moves = result.moves;
     st.resets = result.resets;
     st.incarnation = incarnation;
+    st.help_requests = help_requests;
     return st;
   }
 
@@ -642,7 +665,8 @@ struct Session::Impl {
                             result.waypoints_reached,
                             result.controls_applied,
                             result.controls_refused,
-                            task ? task->kept_report() : restored_report};
+                            task ? task->kept_report() : restored_report,
+                            help_requests};
   }
 
   // A new journal, or the journal of the session to resume, taken for writing (a second
@@ -697,6 +721,7 @@ struct Session::Impl {
     result.controls_applied = t.loop.controls_applied;
     result.controls_refused = t.loop.controls_refused;
     restored_report = t.loop.cone_radius;
+    help_requests = t.loop.help_requests;
     if (events.is_open())
       for (const auto& e : reader.events(0, t.tick)) {
         events << e.tick << '\t' << to_string(e.kind) << '\t' << printable(e.agent_id) << '\t'
@@ -728,9 +753,13 @@ struct Session::Impl {
         " from " + file.string());
   }
 
-  bool all_alive() const {
+  // Whether every agent a lockstep start waits for has joined: all but a guide that is asked
+  // only at a stall (before one it changes nothing; a stall waits for it instead).
+  bool startup_complete() const {
+    const GuideSettings& g = s.scenario_.guide;
     for (std::size_t i = 0; i < bb.agents().size(); ++i)
-      if (!bb.alive(i)) return false;
+      if (!bb.alive(i) && !(g.when == GuideWhen::OnStall && bb.agents()[i].id == g.agent))
+        return false;
     return true;
   }
 
@@ -738,6 +767,118 @@ struct Session::Impl {
     for (std::size_t i = 0; i < bb.agents().size(); ++i)
       if (bb.alive(i)) return true;
     return false;
+  }
+
+  // The planners the guide runs, for messages: the scenario's, else its kind's default.
+  std::string guide_planners() const {
+    const auto& p = s.scenario_.guide.planners;
+    if (p.empty()) return "its default planners";
+    std::string out = p.size() == 1 ? "planner " : "planners ";
+    for (std::size_t k = 0; k < p.size(); ++k) out += (k ? ", " : "") + p[k];
+    return out;
+  }
+
+  // Whether the guide can be asked for a plan now; else why not (for the verdict).
+  std::string guide_unavailable() const {
+    const GuideSettings& g = s.scenario_.guide;
+    if (!guide || g.when == GuideWhen::Off) return "no guide";
+    if (!bb.alive(*guide)) return "the guide agent '" + g.agent + "' is not running";
+    if (bb.agents()[*guide].paused) return "the guide agent '" + g.agent + "' is paused";
+    if (guide_plans >= g.attempts)
+      return "the guide's " + std::to_string(guide_plans) +
+             (guide_plans == 1 ? " plan" : " plans") + " did not lead out of it";
+    return {};
+  }
+
+  // Asks the guide for a plan from the current configuration: its intermediate targets still
+  // in the database are dropped (the way they led is the one that stalled), the request goes
+  // out with the next state.
+  void ask_guide(const std::string& why) {
+    const GuideSettings& g = s.scenario_.guide;
+    const std::string actor = bb.agents()[*guide].actor;
+    std::size_t dropped = 0;
+    for (bool again = true; again;) {
+      again = false;
+      std::size_t k = 0;
+      for (const auto& w : bb.waypoints()) {
+        if (w.actor != actor) continue;
+        if (w.label.rfind(g.agent, 0) == 0) {
+          bb.remove_waypoints(actor, k);
+          ++dropped;
+          again = true;
+          break;
+        }
+        ++k;
+      }
+    }
+    ++help_requests;
+    ++guide_plans;
+    guide_asked = true;
+    guide_answer.reset();
+    std::ostringstream os;
+    os << "tick " << bb.tick() << ": " << why << "; the guide '" << g.agent
+       << "' is asked for a plan (" << guide_plans << " of at most " << g.attempts << ", "
+       << g.budget << " s, " << guide_planners() << ")";
+    if (dropped) os << "; " << dropped << " of its intermediate targets dropped";
+    log("  " + os.str());
+    event(EventKind::GuideAsked, g.agent, os.str(), static_cast<double>(guide_plans));
+    progress_reset = true;
+    publish_status(true);
+  }
+
+  void take_guide_answer(const Contribution& c) {
+    GuideAnswer a;
+    bool answered = false;
+    for (const auto& [name, value] : c.diagnostics) {
+      if (name == diagnostic_keys::guide_solved) {
+        answered = true;
+        a.solved = value > 0.5;
+      } else if (name == diagnostic_keys::guide_seconds) {
+        a.seconds = value;
+      } else if (name == diagnostic_keys::guide_waypoints) {
+        a.waypoints = value;
+      } else if (name == diagnostic_keys::guide_clearance) {
+        a.clearance = value;
+      } else if (name == diagnostic_keys::guide_failure) {
+        a.failure = static_cast<int>(value);
+      }
+    }
+    if (answered) guide_answer = a;
+  }
+
+  // After the held tick's step: the guide's answer taken, or the session's end (its text).
+  std::optional<std::string> settle_guide() {
+    guide_held = false;
+    const GuideSettings& g = s.scenario_.guide;
+    std::ostringstream os;
+    if (!guide_answer) {
+      os << "not reached: the local agents stalled and the guide '" << g.agent
+         << "' gave no plan within " << g.budget << " s (" << guide_planners() << ")";
+      event(EventKind::GuideAnswered, g.agent, os.str(), 0.0);
+      return os.str();
+    }
+    guide_asked = false;
+    if (!guide_answer->solved) {
+      if (guide_answer->failure == 2)
+        os << "local minimum: the guide's DOFs are at the target already, what stalls is in "
+              "others (operator help needed)";
+      else if (guide_answer->failure == 3)
+        os << "local minimum: the guide could not plan from here (its start or goal is "
+              "invalid: its status in the log says why)";
+      else
+        os << "not reached within " << g.budget << " s (" << guide_planners()
+           << "): the local agents stalled and the guide found no path";
+      event(EventKind::GuideAnswered, g.agent, os.str(), 0.0);
+      return os.str();
+    }
+    os << "tick " << bb.tick() << ": the guide '" << g.agent << "' planned a path in " << std::fixed
+       << std::setprecision(2) << guide_answer->seconds
+       << " s: " << static_cast<int>(guide_answer->waypoints) << " intermediate targets, clearance "
+       << std::setprecision(1) << guide_answer->clearance * 1000 << " mm";
+    log("  " + os.str());
+    event(EventKind::GuideAnswered, g.agent, os.str(), guide_answer->waypoints);
+    progress_reset = true;
+    return std::nullopt;
   }
 
   void receive_until(Clock::time_point deadline, const std::atomic<bool>& stop, const auto& done) {
@@ -776,11 +917,13 @@ struct Session::Impl {
       os << "waiting for agents (up to " << sc.timing.startup_timeout << " s)...";
       log(os.str());
       receive_until(started + to_duration(sc.timing.startup_timeout), stop,
-                    [&] { return all_alive(); });
-      if (!all_alive()) {
+                    [&] { return startup_complete(); });
+      if (!startup_complete()) {
         std::string missing;
         for (std::size_t i = 0; i < bb.agents().size(); ++i)
-          if (!bb.alive(i)) missing += " " + bb.agents()[i].id;
+          if (!bb.alive(i) &&
+              !(sc.guide.when == GuideWhen::OnStall && bb.agents()[i].id == sc.guide.agent))
+            missing += " " + bb.agents()[i].id;
         log("warning: agents missing after the start-up timeout:" + missing);
       }
       if (!any_alive() && !stop.load() && !stop_now) return finish(StopReason::NoAgents, started);
@@ -829,6 +972,17 @@ struct Session::Impl {
       goal_collision.reset();
     }
     task = make_task(sc, bb.model(), goal_collision ? &*goal_collision : nullptr);
+    if (!sc.guide.agent.empty() && sc.guide.when != GuideWhen::Off)
+      guide = bb.agent_index(sc.guide.agent);
+    if (guide && sc.guide.when == GuideWhen::AtStart && !continuing) {
+      ++help_requests;
+      ++guide_plans;
+      guide_asked = true;
+      const std::string text = "the guide '" + sc.guide.agent + "' plans before the others move (" +
+                               guide_planners() + ")";
+      log("  " + text);
+      event(EventKind::GuideAsked, sc.guide.agent, text, 1.0);
+    }
     if (task) task->restore_kept_report(restored_report);
     // While an intermediate target is active, progress is the way to it: a detour the operator
     // asked for is not a stall.
@@ -911,8 +1065,15 @@ struct Session::Impl {
         row_pending = false;
       }
       judge_path();
+      guide_held = guide_asked && std::find(st.due.begin(), st.due.end(),
+                                            static_cast<std::uint16_t>(*guide)) != st.due.end();
+      // The guide plans for up to its budget, builds its planner first (the actor's collision
+      // models) and polishes the path after (up to a tenth of the budget, 5 s at most): the held
+      // tick waits for all of it, with room to spare on a loaded machine.
+      const auto guide_wait = to_duration(1.5 * sc.guide.budget + 15.0);
       if (sc.mode == Mode::Lockstep) {
-        const auto deadline = Clock::now() + to_duration(sc.timing.agent_timeout);
+        const auto deadline = Clock::now() + to_duration(sc.timing.agent_timeout) +
+                              (guide_held ? guide_wait : Clock::duration::zero());
         auto all_answered = [&] {
           for (auto i : st.due)
             if (bb.alive(i) && !bb.answered(i)) return false;
@@ -940,6 +1101,9 @@ struct Session::Impl {
         tick_start += period;
         if (tick_start < Clock::now()) tick_start = Clock::now();  // running behind: no burst
         receive_until(tick_start, stop, [] { return false; });
+        if (guide_held)
+          receive_until(Clock::now() + guide_wait, stop,
+                        [&] { return guide_answer.has_value() || !bb.alive(*guide); });
       }
       if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
 
@@ -990,11 +1154,35 @@ struct Session::Impl {
       row_pending = true;
       result.ticks = bb.tick();
 
+      if (guide_held)
+        if (auto end = settle_guide()) {
+          result.stop_detail = *end;
+          return finish(StopReason::Stall, started);
+        }
       if (task) {
         const TaskJudgement j = task->judge(bb.tick(), bb.configuration(), result);
         progress(j.progress);
         if (j.achieved) return finish(StopReason::TargetReached, started);
-        if (bb.tick() - best_tick >= sc.stop.stall_ticks) return finish(StopReason::Stall, started);
+        // While the guide plans (realtime: it has not been due yet), nothing is a stall.
+        if (!guide_asked && bb.tick() - best_tick >= sc.stop.stall_ticks) {
+          if (guide && !bb.alive(*guide) && sc.mode == Mode::Lockstep) {
+            // Reproducible: the run goes on as if the guide had been there all along.
+            log("  tick " + std::to_string(bb.tick()) + ": local minimum; waiting up to " +
+                std::to_string(static_cast<int>(sc.timing.startup_timeout)) + " s for the guide '" +
+                sc.guide.agent + "' to join");
+            receive_until(Clock::now() + to_duration(sc.timing.startup_timeout), stop,
+                          [&] { return bb.alive(*guide); });
+            if (stop.load() || stop_now) return finish(StopReason::Stopped, started);
+          }
+          const std::string unavailable = guide_unavailable();
+          if (!unavailable.empty()) {
+            if (guide) result.stop_detail = "local minimum: " + unavailable;
+            return finish(StopReason::Stall, started);
+          }
+          std::ostringstream why;
+          why << "local minimum (no progress in " << sc.stop.stall_ticks << " ticks)";
+          ask_guide(why.str());
+        }
       } else {
         if (bb.configuration() != previous) {
           previous = bb.configuration();
@@ -1109,7 +1297,7 @@ struct Session::Impl {
         event(EventKind::TargetReached, "", "target reached", result.goal_distance.value_or(0));
         break;
       case StopReason::Stall:
-        event(EventKind::Stall, "", std::string(to_string(reason)));
+        event(EventKind::Stall, "", dmu::result_text(result));
         break;
       case StopReason::MaxTicks:
         event(EventKind::MaxTicks, "", "max ticks reached");
@@ -1119,11 +1307,11 @@ struct Session::Impl {
     }
     if (journal) journal->commit_tick(state(false), bb.agents(), row_contributors, loop_state());
     s.bus_.publish_state(state(false));
-    event(EventKind::SessionStopped, "", std::string(to_string(reason)));
+    event(EventKind::SessionStopped, "", dmu::result_text(result));
     phase = SessionPhase::Stopped;
-    result_text = std::string(to_string(reason));
+    result_text = dmu::result_text(result);
     publish_status(true);
-    if (journal) journal->end_session(to_string(reason), exit_code(s.scenario_, result));
+    if (journal) journal->end_session(result_text, exit_code(s.scenario_, result));
     trajectory.flush();
     events.flush();
     if (!s.options_.results_dir.empty()) {
@@ -1143,7 +1331,7 @@ struct Session::Impl {
     out << "scenario: " << s.scenario_.name << "\n"
         << "session_id: " << s.options_.session_id << "\n"
         << "mode: " << to_string(s.scenario_.mode) << "\n"
-        << "result: \"" << to_string(result.reason) << "\"\n"
+        << "result: \"" << dmu::result_text(result) << "\"\n"
         << "exit_code: " << exit_code(s.scenario_, result) << "\n"
         << "ticks: " << result.ticks << "\n"
         << "wall_seconds: " << result.wall_seconds << "\n"

@@ -749,8 +749,9 @@ TEST_F(JournalTest, DescribesAScenarioSession) {
   EXPECT_EQ(s.session_id, "abc");
   EXPECT_EQ(s.scenario_name, sc.name);
   EXPECT_EQ(s.mode, sc.mode);
-  ASSERT_EQ(s.agents.size(), 2u);
+  ASSERT_EQ(s.agents.size(), 3u);           // its two and the guide it gets
   EXPECT_EQ(s.agents[0].id, "attraction");  // id order, as the blackboard sums
+  EXPECT_EQ(s.agents[2].id, "guide");
   ASSERT_EQ(s.actors.size(), sc.model.actors.size());
   EXPECT_EQ(s.actors[0].dofs.size(), sc.model.actors[0].dofs.size());
   // The journal takes the blackboard's own agent list.

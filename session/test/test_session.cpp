@@ -32,8 +32,12 @@ TEST(Session, PlanarMobileReachesItsTargetInProcess) {
   EXPECT_EQ(r.reason, StopReason::TargetReached);
   ASSERT_TRUE(r.goal_distance);
   EXPECT_LE(*r.goal_distance, s.goal->tolerance);
-  EXPECT_EQ(r.agents.size(), 2u);
-  for (const auto& ag : r.agents) EXPECT_GT(ag.contributions, 0u) << ag.id;
+  // Its two agents and the guide it gets: never asked (no stall), never started here, never
+  // waited for.
+  ASSERT_EQ(r.agents.size(), 3u);
+  EXPECT_EQ(r.agents[2].id, "guide");
+  EXPECT_FALSE(r.agents[2].alive);
+  for (std::size_t i = 0; i < 2; ++i) EXPECT_GT(r.agents[i].contributions, 0u) << r.agents[i].id;
   // The drift agent (rate 3) acts on a third of the ticks.
   EXPECT_NEAR(static_cast<double>(r.agents[1].contributions), r.ticks / 3.0, 1.0);
   EXPECT_EQ(r.refusals, (std::array<std::uint64_t, kRefusalCount>{}));

@@ -140,6 +140,7 @@ environment:
   - {name: spot, position: [0, 2, 1.2])" +
                             body + R"(}
 task: {kind: visibility, actor: viewer, target: spot, cone_min: 0.02}
+guide: {when: off}
 agents:
   - {id: visual, kind: visibility, actor: viewer, dofs: [x, y, theta],
      params: {target: spot, cone_min: 0.02, cone_max: 0.05}}
@@ -245,7 +246,8 @@ TEST(SightLines, TheViewersOwnHandBlocksItsHeadDoesNot) {
 // The generated trap scene loads: the floor around the opening, the manikin and its agents.
 TEST(TrapScenario, Loads) {
   const Scenario s = load_scenario(DMU_MODELS_DIR "/../scenarios/trap-visibility.yaml");
-  EXPECT_EQ(s.agents.size(), 4u);
+  EXPECT_EQ(s.agents.size(), 5u);  // its four and the guide it gets
+  EXPECT_EQ(s.guide.when, GuideWhen::OnStall);
   EXPECT_TRUE(s.model.actors[0].kinematics);
   int floor = 0;
   for (const auto& b : s.model.bodies) floor += b.name.rfind("floor-", 0) == 0;

@@ -125,7 +125,7 @@ TEST_F(Ctl, CommandsARealSession) {
   bool following = false;
   for (int i = 0; i < 10 && !following; ++i) {
     EXPECT_CTL(ctl({"pause", "ghost"}), 1,
-               "refused: unknown agent 'ghost' (the session has: attraction drift)");
+               "refused: unknown agent 'ghost' (the session has: attraction drift guide)");
     following = events->wait_output("unknown agent 'ghost'", 1s);
   }
   ASSERT_TRUE(following) << events->output();

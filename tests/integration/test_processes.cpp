@@ -112,6 +112,66 @@ TEST_F(Processes, TheBottleIsCarriedThroughTheTrapAsProcesses) {
       << summary;
 }
 
+// Issue 16: the variants whose straight way is blocked reach their verdict with no operator; the
+// guide (a process like the others) plans their way out. The bottle's guide plans before the
+// others move.
+TEST_F(Processes, TheBottleGetsOverTheCoamingWithTheGuideAsProcesses) {
+  std::vector<std::unique_ptr<Process>> agents;
+  for (auto [kind, id] :
+       {std::pair{"attraction", "carry"}, std::pair{"repulsion", "bottle-repulsion"},
+        std::pair{"attraction", "walk"}, std::pair{"ik", "left-hand"},
+        std::pair{"ik", "right-hand"}, std::pair{"repulsion", "manikin-repulsion"},
+        std::pair{"guide", "guide"}})
+    agents.push_back(agent(kind, id));
+  auto bb = blackboard("run", {std::string(DMU_SCENARIOS_DIR) + "/bottle-trap-blocked.yaml"});
+  const auto code = bb->wait_exit(240s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  const std::string out = bb->output();
+  EXPECT_NE(out.find("the guide 'guide' plans before the others move"), std::string::npos) << out;
+  EXPECT_NE(out.find("the guide 'guide' planned a path"), std::string::npos) << out;
+  EXPECT_NE(out.find("result:  target reached"), std::string::npos) << out;
+  EXPECT_NE(out.find("path:    collision-free at every tick"), std::string::npos) << out;
+  EXPECT_NE(out.find("support: stance supported at every tick"), std::string::npos) << out;
+}
+
+// The trap behind a wall: the local agents stall in front of it, the guide (on_stall, which the
+// scenario does not even name) leads the manikin round, and the element is seen.
+TEST_F(Processes, TheElementBehindTheWallIsSeenWithTheGuideAsProcesses) {
+  std::vector<std::unique_ptr<Process>> agents;
+  for (auto [kind, id] :
+       {std::pair{"attraction", "attraction"}, std::pair{"repulsion", "repulsion"},
+        std::pair{"head", "cone"}, std::pair{"visibility", "visual"}, std::pair{"guide", "guide"}})
+    agents.push_back(agent(kind, id));
+  auto bb = blackboard("run", {std::string(DMU_SCENARIOS_DIR) + "/trap-visibility-wall.yaml"});
+  const auto code = bb->wait_exit(280s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  const std::string out = bb->output();
+  EXPECT_NE(out.find("the guide 'guide' is asked for a plan (1 of"), std::string::npos) << out;
+  EXPECT_NE(out.find("view:    target visible"), std::string::npos) << out;
+  EXPECT_NE(out.find("path:    collision-free at every tick"), std::string::npos) << out;
+  EXPECT_NE(out.find("support: stance supported at every tick"), std::string::npos) << out;
+}
+
+// The local minimum of a U, as processes: the session stalls, asks the guide, and finishes.
+TEST_F(Processes, AStalledSessionHandsOverToTheGuideAndFinishesAsProcesses) {
+  std::vector<std::unique_ptr<Process>> agents;
+  for (auto [kind, id] : {std::pair{"attraction", "attraction"},
+                          std::pair{"repulsion", "repulsion"}, std::pair{"guide", "guide"}})
+    agents.push_back(agent(kind, id));
+  auto bb = blackboard("run", {std::string(DMU_TEST_SCENARIOS) + "/minimum-planar-guide.yaml"});
+  const auto code = bb->wait_exit(240s);
+  ASSERT_TRUE(code) << bb->output();
+  EXPECT_EQ(*code, 0) << bb->output();
+  const std::string out = bb->output();
+  EXPECT_TRUE(std::regex_search(
+      out, std::regex(R"(tick \d+: local minimum \(no progress in 300 ticks\); the guide 'guide' is asked)")))
+      << out;
+  EXPECT_NE(out.find("result:  target reached"), std::string::npos) << out;
+  EXPECT_NE(out.find("path:    collision-free at every tick"), std::string::npos) << out;
+}
+
 // The built-in scenario: a planar mobile, an attraction agent and a drift agent in three processes.
 TEST_F(Processes, PlanarMobileReachesItsTarget) {
   auto a = agent("attraction", "attraction");
@@ -328,9 +388,10 @@ TEST_F(Processes, ASecondBlackboardOnTheDomainStops) {
   EXPECT_EQ(*code, 5) << second->output();
   EXPECT_NE(second->output().find("was there first"), std::string::npos) << second->output();
   EXPECT_EQ(first->wait_exit(120s), 0) << first->output();
-  // The agents stayed with the first session: none was lost to the intruder.
+  // The agents stayed with the first session: none was lost to the intruder (the guide it gets,
+  // never started here, neither).
   const std::string summary = read_file(dir_ / "first" / "summary.yaml");
-  EXPECT_EQ(Process::occurrences(summary, "losses: 0"), 2) << summary;
+  EXPECT_EQ(Process::occurrences(summary, "losses: 0"), 3) << summary;
 }
 
 TEST_F(Processes, BadScenarioIsAClearErrorAndHelpExists) {

@@ -5,7 +5,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 gen="$here/../../scenarios/generate_trap.py"
 python3 "$gen" --name trap-small --trap-width 0.40 --trap-length 0.45 --target 0.40 0.90 -0.45 --out "$here/trap-small.yaml"
 python3 "$gen" --name trap-large --trap-width 0.80 --trap-length 0.90 --target 0.35 0.90 -0.50 --out "$here/trap-large.yaml"
-python3 "$gen" --name trap-closed --closed --out "$here/trap-closed.yaml"
+python3 "$gen" --name trap-closed --closed --guide off --out "$here/trap-closed.yaml"
 # From behind the far edge of the floor panel, by way of an intermediate target.
 python3 "$gen" --name trap-far-side-via --start 1.2 -0.8 --via -0.3 -0.6 --out "$here/trap-far-side-via.yaml"
 # A small cube over the element (a bracket over the connector), 2-20 mm, its underside 1-10 mm
@@ -21,6 +21,6 @@ for k in range(4):
     size, offset = round(rng.uniform(0.002, 0.02), 4), round(rng.uniform(0.001, 0.01), 4)
     subprocess.run(["python3", gen, "--name", "trap-occluded-%d" % k, "--seed", str(rng.randrange(1000)),
                     "--target", *map(str, target), "--start", *map(str, start),
-                    "--occluder", str(size), str(offset), "--out", "%s/trap-occluded-%d.yaml" % (here, k)],
+                    "--occluder", str(size), str(offset), "--guide", "off", "--out", "%s/trap-occluded-%d.yaml" % (here, k)],
                    check=True)
 PY

@@ -25,6 +25,8 @@ angle_unit: deg
 delta_pos: 0.02
 delta_or: 2
 stop: {max_ticks: 3000, stall_ticks: 300, stall_epsilon: 0.001}  # under 1 mm of progress in 300 ticks
+# No guide agent: this scene is the local agents' minimum (minimum-planar-guide.yaml is it with the guide).
+guide: {when: off}
 environment:
   - {name: u-back, box: {size: [2.2, 0.2, 0.5]}, pose: {xyz: [0, 0.5, 0]}}
   - {name: u-left, box: {size: [0.2, 1.2, 0.5]}, pose: {xyz: [-1.0, 0.0, 0]}}

@@ -9,6 +9,7 @@ angle_unit: deg
 delta_pos: 0.01
 delta_or: 1
 stop: {max_ticks: 3000, stall_ticks: 300, stall_epsilon: 0.001}  # a local minimum: under 1 mm of progress in 300 ticks
+guide: {when: off}
 environment:
   - {name: floor-left, box: {size: [1.8500, 4.0000, 0.0300]}, pose: {xyz: [-0.8750, 0.5000, -0.0150]}}
   - {name: floor-right, box: {size: [1.2500, 4.0000, 0.0300]}, pose: {xyz: [1.1750, 0.5000, -0.0150]}}

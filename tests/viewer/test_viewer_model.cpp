@@ -64,7 +64,8 @@ TEST_F(TrapScene, TheSceneListsEveryBodyWithItsMeshAddressAndTheHeadsComfortBand
     EXPECT_EQ(m["bodies"][b]["triangle_count"],
               description_->model.bodies[b].mesh->triangles.size());
   }
-  ASSERT_EQ(m["agents"].size(), 4u);
+  ASSERT_EQ(m["agents"].size(), 5u);  // and the guide the scenario gets
+  EXPECT_EQ(m["agents"][agent_index("guide")]["display"]["lines"], "#40e070");
   // How each agent's lines are drawn, as its kind says (the page's colours of today).
   EXPECT_EQ(m["agents"][agent_index("repulsion")]["display"]["lines"], "#ff3030");
   EXPECT_EQ(m["agents"][agent_index("visibility")]["display"]["lines"], "#ffe14a");

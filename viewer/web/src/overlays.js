@@ -149,6 +149,9 @@ export class WaypointPool {
     this.ringArmed = new THREE.LineBasicMaterial({ color: 0x38d9ff, depthTest: false, transparent: true });
     this.ringIdle = new THREE.LineBasicMaterial({ color: 0x8f96a3, depthTest: false, transparent: true });
     this.markerRadius = markerRadius;
+    // Each actor's targets joined in their order: the way a guide's plan (or an operator's
+    // targets) leads.
+    this.path = new SegmentPool(parent, 0x38d9ff);
     this.pool = new Pool(parent, () => {
       const root = new THREE.Group();
       const dot = new THREE.Mesh(this.sphere, this.armed);
@@ -161,10 +164,18 @@ export class WaypointPool {
 
   set(waypoints) {
     const valid = [];
+    const last = new Map();  // actor -> its previous target's position
+    const segments = [];
     for (const w of waypoints) {
       const p = vec3(w?.position);
-      if (p) valid.push({ p, tol: Number(w.tolerance), armed: w.armed !== false });
+      if (!p) continue;
+      valid.push({ p, tol: Number(w.tolerance), armed: w.armed !== false });
+      const actor = String(w?.actor ?? '');
+      const before = last.get(actor);
+      if (before) segments.push(before.x, before.y, before.z, p.x, p.y, p.z);
+      last.set(actor, p);
     }
+    this.path.set([segments]);
     const items = this.pool.take(valid.length);
     valid.forEach((w, i) => {
       const it = items[i];

@@ -3,6 +3,7 @@
 // description plus its own workspace. The agent runtime calls compute() on every state at
 // which the agent is due.
 
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -22,6 +23,11 @@ class AgentAlgorithm {
   // What the agent wants the blackboard to log about itself (its status message); the runtime
   // announces a change after compute().
   virtual std::string status_message() const { return {}; }
+  // Set by the agent runtime: announces a status message at once, for an algorithm whose
+  // compute() takes long (the guide's planning progress), from the thread running compute().
+  void set_status_announcer(std::function<void(const std::string&)> announce) {
+    announce_ = std::move(announce);
+  }
   // What a viewer draws of the agent's work at `state`, after compute() at the same state: the
   // intersection lines it found. Called only while a viewer watches, so it may cost an extra
   // evaluation; it must not change later contributions (lockstep runs stay identical).
@@ -29,6 +35,14 @@ class AgentAlgorithm {
     (void)state;
     (void)lines;
   }
+
+ protected:
+  void announce(const std::string& message) const {
+    if (announce_) announce_(message);
+  }
+
+ private:
+  std::function<void(const std::string&)> announce_;
 };
 
 // Bad agent parameters in a scenario, or an agent that does not fit its actor.

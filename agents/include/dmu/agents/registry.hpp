@@ -64,6 +64,7 @@ enum class DofUse {
   Any,             // root DOFs and joints
   Joints,          // joints only (not the root x, y, z, roll, pitch, yaw/theta)
   RevoluteJoints,  // rotational joints only
+  Root,            // root DOFs only (x, y, z, roll, pitch, yaw / theta)
 };
 
 // What a viewer draws of an agent of the kind, besides its contribution: the kind says, so that
@@ -98,7 +99,7 @@ struct PlottedMetric {
   enum class Combine { Sum, First } combine = Combine::First;
 };
 struct AgentDisplay {
-  bool contact_lines = false;           // AgentAlgorithm::display() fills intersection lines
+  bool contact_lines = false;           // AgentAlgorithm::display() fills lines (contacts, a path)
   std::uint32_t line_color = 0xff3030;  // 0xRRGGBB: how the viewer draws those lines
   std::vector<PlottedMetric> metrics;
   // The cone of description.agents[agent]; throws AgentConfigError for bad params.
@@ -126,6 +127,9 @@ struct AgentKind {
   // For a kind that runs elsewhere: reads description.agents[agent]'s params as its process
   // will (dmu-blackboard --check); throws AgentConfigError.
   std::function<void(const SessionDescription&, std::size_t agent)> check;
+  // It acts only when the session asks (a new StateData::help_requests: the guide), and
+  // answers other states with nothing.
+  bool on_request = false;
 };
 
 // Every kind of this build, sorted by name.

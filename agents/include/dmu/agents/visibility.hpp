@@ -28,6 +28,10 @@ struct VisibilityParams {
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
   std::string target_body;                  // the static body the target lies on, or empty
   double cone_min = 0.02, cone_max = 0.10;  // metres, radius of the disc at the target
+  // It pushes only while the eye is within this of the target across the floor (metres; empty:
+  // wherever it is). Farther, its gradient steers the actor away from the way another agent
+  // leads it (a guide's intermediate targets around a wall); it still reports the view.
+  std::optional<double> range;
 };
 
 class VisibilityAgent final : public AgentAlgorithm {

@@ -57,6 +57,9 @@ class PathMonitor {
   void advance(std::uint64_t tick, const Configuration& q);
 
   const PathReport& report() const { return report_; }
+  // Whether every support link stands on a static body at q, as a tick is judged (true without
+  // supports). Const and without a cache: several threads may ask at once.
+  bool supported(const Configuration& q) const;
 
  private:
   struct Support;

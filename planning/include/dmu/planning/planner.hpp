@@ -77,6 +77,11 @@ struct PlanOptions {
   // path found is then swept at `resolution`, and one that fails is planned again between its
   // two states at `resolution` (PlanResult::repairs).
   double search_resolution = 0.0;
+  // A further condition on a valid state, given every actor's configuration (a manikin standing
+  // on its supports, PathMonitor::supported); the states of a motion are checked against it at
+  // the resolution too. Called from the planning threads at once: it must be thread-safe.
+  // Empty: none.
+  std::function<bool(const Configuration&)> also_valid;
   // Progress: called now and then from the planning thread with the seconds spent.
   std::function<void(double seconds)> progress;
 };

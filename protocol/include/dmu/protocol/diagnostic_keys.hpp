@@ -41,6 +41,16 @@ inline constexpr std::string_view target_distance = "target_distance";  // m, sh
 inline constexpr std::string_view out_of_reach = "out_of_reach";        // 1: beyond its reach
 inline constexpr std::string_view aspect_blocked = "aspect_blocked";    // 1: would change aspect
 
+// guide (in its answer to a plan request: the first state, or a new StateData::help_requests)
+inline constexpr std::string_view guide_solved = "guide_solved";        // 1: a path, 0: none found
+inline constexpr std::string_view guide_seconds = "guide_seconds";      // s, spent planning
+inline constexpr std::string_view guide_waypoints = "guide_waypoints";  // placed
+inline constexpr std::string_view guide_clearance = "guide_clearance";  // m, the path's least
+inline constexpr std::string_view guide_request = "guide_request";      // help_requests it answers
+// Why it found no path: 1 none within its budget, 2 its DOFs are at the target already (the
+// stall is in others), 3 it could not plan (a colliding start, an invalid goal).
+inline constexpr std::string_view guide_failure = "guide_failure";
+
 // operator
 inline constexpr std::string_view deflection = "deflection";  // the device's, after sensitivity
 

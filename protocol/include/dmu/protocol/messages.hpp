@@ -94,6 +94,10 @@ struct StateData {
   // The blackboard process that published it (random, never 0): a resumed blackboard
   // publishes its last journaled tick again, and agents take it as new.
   std::uint64_t incarnation = 0;
+  // Local minima the session asked the guide agent about so far (issue 16): a guide plans
+  // when this changes, and the session holds the tick at which the guide is next due until
+  // it answers (with intermediate targets, or with guide_solved = 0).
+  std::uint64_t help_requests = 0;
 };
 
 enum class AgentHealth : std::uint8_t { Starting, Working, Leaving, Failed };
@@ -159,10 +163,12 @@ enum class EventKind : std::uint8_t {
   Stall,
   MaxTicks,
   SessionStopped,
-  PathCollision,   // goal.collision_free_path: the goal actor collided on the way
-  AspectHeld,      // keep_aspect: a chain's joints were held for a tick
-  WaypointAdded,   // an intermediate target placed (by an agent's contribution or control)
-  WaypointReached  // an actor reached its active intermediate target
+  PathCollision,    // goal.collision_free_path: the goal actor collided on the way
+  AspectHeld,       // keep_aspect: a chain's joints were held for a tick
+  WaypointAdded,    // an intermediate target placed (by an agent's contribution or control)
+  WaypointReached,  // an actor reached its active intermediate target
+  GuideAsked,       // the session asked the guide agent for a plan (at the start, or a stall)
+  GuideAnswered     // the guide answered: a path (value: its targets) or none (value 0)
 };
 std::string_view to_string(EventKind k);
 

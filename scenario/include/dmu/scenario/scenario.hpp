@@ -32,6 +32,27 @@ struct Timing {
   double startup_timeout = 30.0;  // seconds to wait for the scenario's agents to join
 };
 
+// The guide agent (issue 16): a global planner that hands the task's actor intermediate targets
+// out of local minima. A scenario's `guide:` block sets it; a scenario that says nothing gets
+// one (on_stall) when it has a task and the build has the guide kind; an agent of kind guide
+// listed under agents: is the guide (then without a `guide:` block).
+enum class GuideWhen {
+  Off,      // no guide: a local minimum ends the session
+  AtStart,  // it plans once before the others move (and again on a stall)
+  OnStall,  // the session asks it when the local agents stall
+};
+std::string_view to_string(GuideWhen w);
+
+struct GuideSettings {
+  GuideWhen when = GuideWhen::Off;
+  std::string agent;  // its agent id (empty: no guide)
+  // What the session needs to know of it: how long to hold a tick for its answer, what to say
+  // when it fails, how many times to ask.
+  double budget = 30.0;  // seconds per plan
+  std::vector<std::string> planners;
+  std::uint64_t attempts = 5;  // plans per session, at most
+};
+
 struct Scenario {
   std::string name;
   std::string source;  // file name or "<built-in>", for messages
@@ -56,6 +77,7 @@ struct Scenario {
   std::vector<Waypoint> waypoints;
   StopCriteria stop;
   Timing timing;
+  GuideSettings guide;
   // The actor the scenario's task is about (the goal's or the visibility task's); empty: none.
   std::string task_actor() const {
     return goal ? goal->actor : visibility ? visibility->actor : std::string();

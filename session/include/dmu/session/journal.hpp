@@ -34,7 +34,7 @@ class JournalError : public std::runtime_error {
 
 // The schema this build writes and reads (PRAGMA user_version of the file).
 inline constexpr int kJournalSchemaVersion =
-    3;  // 2: waypoint orientations, 3: contribution weights
+    4;  // 2: waypoint orientations, 3: contribution weights, 4: the guide's help requests
 
 struct JournalActor {
   std::string name;
@@ -89,6 +89,8 @@ struct SessionLoopState {
   std::uint64_t controls_refused = 0;
   // ε_c as the visibility agent last reported it (a visibility task's view samples).
   std::optional<double> cone_radius;
+  // Local minima the guide agent was asked about (StateData::help_requests).
+  std::uint64_t help_requests = 0;
   friend bool operator==(const SessionLoopState&, const SessionLoopState&) = default;
 };
 

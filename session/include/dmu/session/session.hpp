@@ -91,7 +91,13 @@ struct SessionResult : TaskResult {
   std::uint64_t controls_refused = 0;
   std::uint64_t moves = 0;  // MoveActor and Reset commands applied: the path jumped
   std::uint64_t resets = 0;
+  // Why the session stopped, when the reason alone does not say it (a guide that found no
+  // path: "not reached within 30 s (planner RRTConnect): ..."); empty: to_string(reason).
+  std::string stop_detail;
 };
+
+// The result line: stop_detail, else the reason.
+std::string result_text(const SessionResult& result);
 
 // Process exit code for a result: 0 target reached (or, without a goal, max ticks),
 // 2 stall (local minimum), 3 max ticks without reaching the goal, 4 no agent, 5 stopped,
