@@ -291,9 +291,18 @@ TEST(PlanPath, ABudgetTooShortEndsUnsolvedWithTheHonestMessage) {
   const Scenario s = scene(kClosed);
   PlanGoal goal;
   goal.state = std::vector<double>{2.0, 2.0, 0.0};
-  const PlanResult r =
-      plan_path(s.model, 0, all_root(s), s.start, goal, alone("RRTConnect", 1, 0.3));
+  PlanOptions o = alone("RRTConnect", 1, 0.3);
+  int calls = 0;
+  double last = 0.0;
+  o.progress = [&](double seconds) {
+    ++calls;
+    EXPECT_GE(seconds, last);
+    last = seconds;
+  };
+  const PlanResult r = plan_path(s.model, 0, all_root(s), s.start, goal, o);
   EXPECT_FALSE(r.solved);
+  EXPECT_GE(calls, 1);  // about every 0.1 s of the 0.3 s
+  EXPECT_GE(r.seconds, 0.3);
   EXPECT_NE(r.message.find("not reached within 0.3 s (planner RRTConnect)"), std::string::npos)
       << r.message;
   EXPECT_TRUE(r.path.empty());

@@ -77,7 +77,8 @@ struct PlanOptions {
   // path found is then swept at `resolution`, and one that fails is planned again between its
   // two states at `resolution` (PlanResult::repairs).
   double search_resolution = 0.0;
-  // Progress: called now and then from the planning thread with the seconds spent.
+  // Progress: called about every 0.1 s while the planners run, from the thread that called
+  // plan_path (the planners have their own), with the seconds spent.
   std::function<void(double seconds)> progress;
 };
 
