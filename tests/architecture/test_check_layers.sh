@@ -6,7 +6,7 @@ set -u
 check=$(dirname "$0")/check_layers.sh
 tree=$(mktemp -d)
 trap 'rm -rf "$tree"' EXIT
-layers=(common geometry model protocol blackboard agents tasks scenario session report)
+layers=(common geometry model planning protocol blackboard agents tasks scenario session report)
 below=""
 for lib in "${layers[@]}"; do
   mkdir -p "$tree/$lib/include/dmu/$lib" "$tree/$lib/src" "$tree/$lib/test"
