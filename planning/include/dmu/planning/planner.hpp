@@ -47,8 +47,8 @@ std::vector<std::string> known_planners();
 // Throws PlanError for a name (or sampler) that is not known, listing the known ones: for a
 // scenario's parameters, checked before any plan.
 void check_planners(const std::vector<std::string>& planners);
-// The portfolio plan_path runs when PlanOptions::planners is empty (see default_planners in
-// planner.cpp for why these; measured in docs/benchmarks.md, section Planning).
+// The portfolio plan_path runs when PlanOptions::planners is empty: two RRTConnect searches (see
+// planners.cpp for why; measured in docs/benchmarks.md, section Planning).
 std::vector<std::string> default_planners();
 
 struct PlanOptions {
@@ -65,8 +65,10 @@ struct PlanOptions {
   // they start). RNGs OMPL made before the first plan of the process are not reseeded.
   std::uint32_t seed = 1;
   bool simplify = true;  // shortcut and smooth the path (OMPL's PathSimplifier)
-  // Push the simplified path away from obstacles: each interior state is moved along the
-  // clearance gradient while its clearance grows and its motions stay valid.
+  // Push the simplified path away from obstacles: the interior states near its narrowest place
+  // move up the clearance gradient while their clearance grows and their motions stay valid.
+  // A path with less clearance than the planner's raw one is never handed out (the raw path,
+  // pushed or not, is taken instead).
   bool clearance = true;
   // Motion-validation resolution: no point of the actor's bodies moves more than this between
   // two checked states (metres; the session's path_resolution is the natural choice).
