@@ -71,6 +71,10 @@ std::unique_ptr<AgentAlgorithm> make_guide(const SessionDescription& d, const Ag
   }
   GuideParams p;
   auto number = [&](const char* key) { return agent_params::optional_number(spec, params, key); };
+  // Unnamed, the planners are the planning library's portfolio in realtime, and its first alone
+  // in lockstep: a portfolio's first path depends on the threads' timing, and a lockstep run must
+  // be the same run every time (a resumed one too).
+  if (d.mode == Mode::Lockstep) p.options.planners = {default_planners().front()};
   if (const YAML::Node pl = params["planners"]) {
     p.options.planners.clear();
     for (const auto& n : pl) p.options.planners.push_back(n.as<std::string>());
@@ -143,7 +147,8 @@ AgentKind guide_kind() {
                .help = "plan before the others move, when the session stalls, or never"},
               {.name = "planners",
                .type = ParamType::Names,
-               .default_text = "the planning library's default portfolio",
+               .default_text = "lockstep: RRTConnect alone (reproducible); realtime: the planning "
+                               "library's portfolio",
                .example = "[RRTConnect]",
                .help = "OMPL geometric planners (RRTConnect, BiTRRT, KPIECE1, LBKPIECE1, PRM, "
                        "BITstar, ...); several run in parallel, the first path wins"},

@@ -507,7 +507,10 @@ class Parser : public common::YamlFields {
         }
       }
     }
-    if (g.planners.empty()) g.planners = default_planners();
+    // As the guide chooses them (agents/guide.cpp): one planner in lockstep, reproducible.
+    if (g.planners.empty())
+      g.planners = s.mode == Mode::Lockstep ? std::vector<std::string>{default_planners().front()}
+                                            : default_planners();
   }
 
   // What the guide plans when its DOFs are not named: the root DOFs the actor's attraction
