@@ -80,12 +80,18 @@ struct Scene {
   bool ompl = false;  // an OMPL.app problem: RRTConnect alone is measured beside
 };
 
-// The session with the guide's seed set to `seed`.
-dmu::Scenario with_seed(dmu::Scenario s, std::uint32_t seed) {
+// The session with the guide's seed set to `seed` (and its planners, when given).
+dmu::Scenario with_seed(dmu::Scenario s, std::uint32_t seed,
+                        const std::vector<std::string>& planners) {
   for (auto& a : s.agents)
     if (a.kind == "guide") {
       YAML::Node p = YAML::Load(a.params);
       p["seed"] = seed;
+      if (!planners.empty()) {
+        p["planners"] = YAML::Node(YAML::NodeType::Sequence);
+        for (const auto& n : planners) p["planners"].push_back(n);
+        s.guide.planners = planners;
+      }
       YAML::Emitter out;
       out.SetDoublePrecision(12);
       out << YAML::Flow << p;
@@ -168,12 +174,16 @@ int main(int argc, char** argv) {
       "blocked variants, beside OMPL's RRTConnect alone"};
   int runs = 10;
   std::string ompl_dir = DMU_OMPL_DIR, scenarios_dir = DMU_SCENARIOS_DIR, out_file;
-  std::vector<std::string> only;
+  std::vector<std::string> only, planners;
   app.add_option("--runs", runs, "runs per scene and column")->check(CLI::PositiveNumber);
   app.add_option("--ompl", ompl_dir, "the OMPL.app scenes' folder");
   app.add_option("--scenarios", scenarios_dir, "the shipped scenarios' folder");
   app.add_option("--only", only, "scenes to run (default all)");
   app.add_option("--out", out_file, "write the markdown table here (default stdout)");
+  app.add_option("--planners", planners,
+                 "the guide's planners in the sessions (default the scenario's: in lockstep "
+                 "RRTConnect alone)")
+      ->delimiter(',');
   CLI11_PARSE(app, argc, argv);
 
   std::vector<Scene> scenes;
@@ -211,8 +221,8 @@ int main(int argc, char** argv) {
                   << (r.solved ? "solved" : "not solved") << " in " << num(r.seconds, 3)
                   << " s, clearance " << num(r.clearance, 4) << " (" << r.why << ")\n";
       }
-      whole.runs.push_back(
-          run_session(with_seed(scene.scenario, seed), scene.name + "-" + std::to_string(k)));
+      whole.runs.push_back(run_session(with_seed(scene.scenario, seed, planners),
+                                       scene.name + "-" + std::to_string(k)));
       const Run& r = whole.runs.back();
       std::cerr << scene.name << " session " << k << ": " << (r.solved ? "success" : "no success")
                 << " in " << num(r.seconds, 2) << " s, clearance " << num(r.clearance, 4) << " ("
