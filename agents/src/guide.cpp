@@ -418,7 +418,7 @@ void GuideAgent::plan(const StateData& state, Contribution& out) {
   // Its own targets still in the database were dropped by the session when it asked.
   StateData without_mine = state;
   std::erase_if(without_mine.waypoints, [&](const Waypoint& w) {
-    return w.actor == actor.name && w.label.rfind(id_, 0) == 0;
+    return w.actor == actor.name && w.label.rfind(id_ + " ", 0) == 0;
   });
   place(without_mine, out);
 }
@@ -428,7 +428,7 @@ void GuideAgent::place(const StateData& state, Contribution& out) {
   const std::string& actor = model_.actors[actor_].name;
   const auto mine = static_cast<std::size_t>(std::count_if(
       state.waypoints.begin(), state.waypoints.end(),
-      [&](const Waypoint& w) { return w.actor == actor && w.label.rfind(id_, 0) == 0; }));
+      [&](const Waypoint& w) { return w.actor == actor && w.label.rfind(id_ + " ", 0) == 0; }));
   // Topped up when half of those ahead are reached: fewer, larger contributions.
   if (mine > params_.ahead / 2) return;
   // Targets the actor is within already are passed: the blackboard would arm one placed where

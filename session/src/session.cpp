@@ -802,7 +802,7 @@ struct Session::Impl {
       std::size_t k = 0;
       for (const auto& w : bb.waypoints()) {
         if (w.actor != actor) continue;
-        if (w.label.rfind(g.agent, 0) == 0) {
+        if (w.label.rfind(g.agent + " ", 0) == 0) {  // its labels: "ID k/n"
           bb.remove_waypoints(actor, k);
           ++dropped;
           again = true;
@@ -1067,6 +1067,15 @@ struct Session::Impl {
       judge_path();
       guide_held = guide_asked && std::find(st.due.begin(), st.due.end(),
                                             static_cast<std::uint16_t>(*guide)) != st.due.end();
+      if (guide_asked && !guide_held && reports[*guide].joins > 0 &&
+          (!bb.alive(*guide) || bb.agents()[*guide].paused)) {
+        // Asked, it will not answer: lost or paused before its next due tick (one that has not
+        // joined yet, a realtime at_start guide, is waited for).
+        result.stop_detail = "local minimum: the guide agent '" + sc.guide.agent + "' " +
+                             (bb.alive(*guide) ? "was paused" : "was lost") +
+                             " before it answered (operator help needed)";
+        return finish(StopReason::Stall, started);
+      }
       // The guide plans for up to its budget, builds its planner first (the actor's collision
       // models) and polishes the path after (up to a tenth of the budget, 5 s at most): the held
       // tick waits for all of it, with room to spare on a loaded machine.
