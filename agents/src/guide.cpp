@@ -434,21 +434,10 @@ void GuideAgent::place(const StateData& state, Contribution& out) {
   // Targets the actor is within already are passed: the blackboard would arm one placed where
   // the actor stands only once the actor has left it, and the attraction, there already, would
   // not move.
-  const Actor& a = model_.actors[actor_];
-  Eigen::Vector3d at = Eigen::Vector3d::Zero();
-  std::array<bool, 3> has{};
-  for (std::size_t d = 0; d < a.root_dof_count(); ++d)
-    if (const int f = root_field(a, d); f >= 0 && f < 3) {
-      at[f] = state.q[actor_][d];
-      has[static_cast<std::size_t>(f)] = true;
-    }
+  // (Its targets carry 0 for a position DOF the actor has not, as root_position does.)
+  const Eigen::Vector3d at = root_position(state.q[actor_]);
   auto within = [&](const Waypoint& w) {
-    double d2 = 0.0;
-    const std::array<double, 3> v = {w.x, w.y, w.z};
-    for (int k = 0; k < 3; ++k)
-      if (has[static_cast<std::size_t>(k)])
-        d2 += std::pow(v[static_cast<std::size_t>(k)] - at[k], 2);
-    return std::sqrt(d2) <= w.tolerance;
+    return (Eigen::Vector3d(w.x, w.y, w.z) - at).norm() <= w.tolerance;
   };
   while (mine == 0 && next_ + 1 < targets_.size() && within(targets_[next_])) ++next_;
   const std::size_t room = Limits{}.max_waypoints > state.waypoints.size()
