@@ -75,6 +75,8 @@ std::unique_ptr<AgentAlgorithm> make_guide(const SessionDescription& d, const Ag
   // in lockstep: a portfolio's first path depends on the threads' timing, and a lockstep run must
   // be the same run every time (a resumed one too).
   if (d.mode == Mode::Lockstep) p.options.planners = {default_planners().front()};
+  // Likewise its polish: a fixed amount of work, not a time.
+  p.options.fixed_work = d.mode == Mode::Lockstep;
   if (const YAML::Node pl = params["planners"]) {
     p.options.planners.clear();
     for (const auto& n : pl) p.options.planners.push_back(n.as<std::string>());

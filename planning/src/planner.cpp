@@ -796,15 +796,20 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
   const double polish = options.polish_budget >= 0.0
                             ? options.polish_budget
                             : std::clamp(0.1 * options.time_budget, 1.0, 5.0);
-  const auto polish_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(polish));
+  // With fixed_work the polish runs to its end whatever the time (its passes are bounded).
+  const auto polish_end = options.fixed_work
+                              ? Clock::time_point::max() - std::chrono::hours(1)
+                              : Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                   std::chrono::duration<double>(polish));
   // A motion the search passed at its coarser resolution but the sweep at the resolution does
   // not: planned again between its ends at the resolution (RRTConnect, a few seconds).
   const auto repair = [&](const Values& a, const Values& b) -> std::optional<std::vector<Values>> {
     PlanGoal g;
     g.state = b;
     auto setup = make_setup(scene, g, planning_detail::parse_planner("RRTConnect"), a);
-    const double left = std::chrono::duration<double>(polish_end - Clock::now()).count();
+    const double left = options.fixed_work
+                            ? polish
+                            : std::chrono::duration<double>(polish_end - Clock::now()).count();
     setup->setup();
     if (setup->solve(std::clamp(left, 0.5, 3.0)) != ob::PlannerStatus::EXACT_SOLUTION)
       return std::nullopt;
@@ -835,7 +840,10 @@ PlanResult plan_path(const SceneModel& model, std::size_t actor,
     og::PathSimplifier simplifier(si, won.setup->getProblemDefinition()->getGoal());
     const ob::PlannerTerminationCondition ptc([&] { return Clock::now() >= polish_end; });
     og::PathGeometric simple = path;
-    simplifier.simplify(simple, ptc);
+    if (options.fixed_work)
+      simplifier.simplifyMax(simple);  // a fixed sequence of passes: no clock in it
+    else
+      simplifier.simplify(simple, ptc);
     best = at_resolution(chain_values(layout, simple, v_start));
   }
   if (!best) best = raw_at_resolution();

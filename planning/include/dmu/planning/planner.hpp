@@ -84,6 +84,10 @@ struct PlanOptions {
   // the resolution too. Called from the planning threads at once: it must be thread-safe.
   // Empty: none.
   std::function<bool(const Configuration&)> also_valid;
+  // Polish by a fixed amount of work (OMPL's simplifyMax, every clearance pass) instead of
+  // polish_budget's time: a single seeded planner then gives the same path however loaded the
+  // machine is (a lockstep session's guide). The planners' own budget is still time.
+  bool fixed_work = false;
   // Progress: called about every 0.1 s while the planners run, from the thread that called
   // plan_path (the planners have their own), with the seconds spent.
   std::function<void(double seconds)> progress;
